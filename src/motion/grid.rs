@@ -1,0 +1,102 @@
+use glam::Vec3;
+use rustc_hash::FxHashMap;
+
+/// A uniform grid over 3D space mapping cells to small id lists: the broad phase for
+/// neighbour queries. Insert and remove are O(1) on average; a query visits the cells overlapping
+/// the query box, so with cells about the query radius in size it costs O(neighbours).
+#[derive(Clone, Debug)]
+pub struct SpatialHash {
+    cell: f32,
+    cells: FxHashMap<(i32, i32, i32), Vec<u32>>,
+}
+
+impl SpatialHash {
+    /// An empty grid with cubic cells of side `cell` metres.
+    pub fn new(cell: f32) -> SpatialHash {
+        SpatialHash {
+            cell,
+            cells: FxHashMap::default(),
+        }
+    }
+
+    /// Cell side length.
+    pub fn cell_size(&self) -> f32 {
+        self.cell
+    }
+
+    fn key(&self, p: Vec3) -> (i32, i32, i32) {
+        let c = (p / self.cell).floor();
+        (c.x as i32, c.y as i32, c.z as i32)
+    }
+
+    /// Adds `id` at `p`.
+    pub fn insert(&mut self, p: Vec3, id: u32) {
+        let key = self.key(p);
+        self.cells.entry(key).or_default().push(id);
+    }
+
+    /// Removes `id` that was inserted at `p`; returns whether it was found.
+    pub fn remove(&mut self, p: Vec3, id: u32) -> bool {
+        let key = self.key(p);
+        if let Some(ids) = self.cells.get_mut(&key)
+            && let Some(i) = ids.iter().position(|&x| x == id)
+        {
+            ids.swap_remove(i);
+            if ids.is_empty() {
+                self.cells.remove(&key);
+            }
+            return true;
+        }
+        false
+    }
+
+    /// Calls `f` for every id in a cell overlapping the box `[lo - r, hi + r]` (a superset of the
+    /// ids within `r` of the box; callers check exact distances).
+    pub fn for_each_in_box(&self, lo: Vec3, hi: Vec3, r: f32, mut f: impl FnMut(u32)) {
+        let (x0, y0, z0) = self.key(lo - Vec3::splat(r));
+        let (x1, y1, z1) = self.key(hi + Vec3::splat(r));
+        for x in x0..=x1 {
+            for y in y0..=y1 {
+                for z in z0..=z1 {
+                    if let Some(ids) = self.cells.get(&(x, y, z)) {
+                        ids.iter().for_each(|&id| f(id));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f` for every id in a cell within `r` of `p` (a superset of the ids within `r`).
+    pub fn for_each_near(&self, p: Vec3, r: f32, f: impl FnMut(u32)) {
+        self.for_each_in_box(p, p, r, f);
+    }
+
+    /// Number of ids stored.
+    pub fn len(&self) -> usize {
+        self.cells.values().map(Vec::len).sum()
+    }
+
+    /// Whether nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_neighbours_across_cell_borders_and_forgets_removed() {
+        let mut g = SpatialHash::new(1.0);
+        g.insert(Vec3::new(0.99, 0.0, 0.0), 1);
+        g.insert(Vec3::new(1.01, 0.0, 0.0), 2);
+        g.insert(Vec3::new(5.0, 0.0, 0.0), 3);
+        let mut found = Vec::new();
+        g.for_each_near(Vec3::new(1.0, 0.0, 0.0), 0.5, |id| found.push(id));
+        found.sort();
+        assert_eq!(found, vec![1, 2]);
+        assert!(g.remove(Vec3::new(1.01, 0.0, 0.0), 2));
+        assert_eq!(g.len(), 2);
+    }
+}
