@@ -276,7 +276,6 @@ fn read_drone(d: &FileDrone, i: usize) -> Result<DroneTrack, (String, String)> {
             format!("drones[{i}].path[{index}]"),
             "time or position is not finite".into(),
         ),
-        other => (format!("drones[{i}].path"), other.to_string()),
     })?;
     let mut lights = Vec::with_capacity(d.light.len());
     for (j, k) in d.light.iter().enumerate() {

@@ -1,0 +1,1 @@
+//! Options several commands share, spelled the same everywhere.
