@@ -1,0 +1,10 @@
+//! Integration tests, one binary (faster to build than one per file).
+
+mod controller;
+mod export;
+mod games;
+mod planner;
+#[cfg(feature = "render")]
+mod render;
+mod reliability;
+mod verify;
