@@ -1,1 +1,161 @@
-//! TODO
+//! Executing a plan: turns the formation plans along a branch of the frame tree into what the
+//! swarm flies — every drone's trajectory and light keys, the [`Show`]. The light rule lives
+//! here (see `docs/show-format.md`): a drone showing a pixel of frame `f_k` is lit in its
+//! colour at `t_k`; a tracked pixel's drone stays lit while it moves along the tracked line; a
+//! hopping pixel stays lit for the hold time while its drone holds still, unless the same drone
+//! shows a pixel at the same place in the next frame (then it stays lit).
+
+use crate::model::{
+    DroneTrack, Frame, FrameId, FramePlan, FrameTree, NO_PIXEL, Rgb, Show, ShownFrame,
+    TrackedPixel,
+};
+use crate::motion::Limits;
+
+/// Builds a [`Show`] step by step as frames are executed.
+#[derive(Clone, Debug)]
+pub struct FlightRecorder {
+    show: Show,
+    hold: f64,
+}
+
+impl FlightRecorder {
+    /// Starts a flight at the root frame `frame` shown by `plan` at tick `tick`. `hold` is how
+    /// long a hopping pixel stays lit (seconds).
+    pub fn new(frame: &Frame, plan: &FramePlan, tick: u64, step: f64, limits: Limits, hold: f64) -> Self {
+        let t = tick as f64 * step;
+        let drones = plan
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let mut track = DroneTrack::default();
+                track.path.push(t, p).expect("first waypoint");
+                track.set_light(t, pixel_color(frame, plan, i));
+                track
+            })
+            .collect();
+        FlightRecorder {
+            show: Show {
+                step,
+                limits,
+                drones,
+                frames: vec![ShownFrame {
+                    tick,
+                    t,
+                    pixels: frame.pixels().to_vec(),
+                }],
+            },
+            hold,
+        }
+    }
+
+    /// The show flown so far.
+    pub fn show(&self) -> &Show {
+        &self.show
+    }
+
+    /// Consumes the recorder, returning the show.
+    pub fn into_show(self) -> Show {
+        self.show
+    }
+
+    /// Time of the last recorded frame.
+    pub fn last_time(&self) -> f64 {
+        self.show.frames.last().map_or(0.0, |f| f.t)
+    }
+
+    /// Records one executed step from `parent` (its frame and plan) to `child`, whose
+    /// tracking specification from the parent is `tracking`.
+    pub fn record_step(
+        &mut self,
+        parent: (&Frame, &FramePlan),
+        child: (&Frame, &FramePlan),
+        child_tick: u64,
+        tracking: &[TrackedPixel],
+    ) {
+        let (pframe, pplan) = parent;
+        let (cframe, cplan) = child;
+        let step = self.show.step;
+        let t1 = child_tick as f64 * step;
+        let t0 = t1 - step;
+        let mut tracked_start = vec![false; pplan.drone_count()];
+        for w in tracking {
+            let d = cplan.drone_of.get(w.end as usize).copied().unwrap_or(u32::MAX);
+            if d != u32::MAX && pplan.pixel_of[d as usize] == w.start {
+                tracked_start[d as usize] = true;
+            }
+        }
+        for (i, track) in self.show.drones.iter_mut().enumerate() {
+            let (from, to) = (pplan.positions[i], cplan.positions[i]);
+            let delay = cplan.depart[i] as f64;
+            if from != to && delay > 0.0 {
+                track
+                    .path
+                    .push_compact(t0 + delay, from)
+                    .expect("times increase");
+            }
+            track.path.push_compact(t1, to).expect("times increase");
+            let lit_before = pplan.pixel_of[i] != NO_PIXEL;
+            let stays = from == to && cplan.pixel_of[i] != NO_PIXEL;
+            if lit_before && !tracked_start[i] && !stays {
+                track.set_light(t0 + self.hold.min(step), Rgb::BLACK);
+            }
+            track.set_light(t1, pixel_color(cframe, cplan, i));
+        }
+        let _ = pframe;
+        self.show.frames.push(ShownFrame {
+            tick: child_tick,
+            t: t1,
+            pixels: cframe.pixels().to_vec(),
+        });
+    }
+
+    /// Ends the flight: lights out one step after the last frame (a hopping pixel's hold).
+    pub fn finish(&mut self) {
+        let t = self.last_time() + self.hold.min(self.show.step);
+        for track in &mut self.show.drones {
+            if !track.color_at(t).is_dark() {
+                track.set_light(t, Rgb::BLACK);
+            }
+        }
+    }
+}
+
+fn pixel_color(frame: &Frame, plan: &FramePlan, drone: usize) -> Rgb {
+    match plan.pixel_of[drone] {
+        NO_PIXEL => Rgb::BLACK,
+        p => frame.pixels()[p as usize].color,
+    }
+}
+
+/// The show flown along one branch (root to some frame) of a planned tree. Every frame on the
+/// branch must be planned.
+pub fn branch_show(
+    tree: &FrameTree,
+    plan: &crate::model::ContingencyPlan,
+    branch: &[FrameId],
+    limits: Limits,
+    hold: f64,
+) -> Option<Show> {
+    let first = *branch.first()?;
+    let node = tree.get(first).ok()?;
+    let mut recorder = FlightRecorder::new(
+        &node.frame,
+        plan.get(first)?,
+        node.tick,
+        tree.step(),
+        limits,
+        hold,
+    );
+    for pair in branch.windows(2) {
+        let (p, c) = (tree.get(pair[0]).ok()?, tree.get(pair[1]).ok()?);
+        recorder.record_step(
+            (&p.frame, plan.get(pair[0])?),
+            (&c.frame, plan.get(pair[1])?),
+            c.tick,
+            &c.tracking,
+        );
+    }
+    recorder.finish();
+    Some(recorder.into_show())
+}

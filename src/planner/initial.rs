@@ -1,0 +1,81 @@
+//! The initial formation `S_0`: drones in the first frame's pixels, the rest hidden at random
+//! safe places.
+
+use super::PlanError;
+use crate::model::{Frame, FramePlan};
+use crate::motion::{Limits, SpatialHash};
+use glam::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A box where hidden drones wait at the start.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ParkingVolume {
+    /// Low corner.
+    pub min: Vec3,
+    /// High corner.
+    pub max: Vec3,
+}
+
+/// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
+/// placed uniformly at random in `parking`, at least the safe distance (plus `margin`) from
+/// every other drone. Errors if there are fewer drones than pixels or the volume is too full.
+pub fn initial_formation(
+    root: &Frame,
+    drones: usize,
+    limits: &Limits,
+    parking: ParkingVolume,
+    margin: f32,
+    seed: u64,
+) -> Result<FramePlan, PlanError> {
+    if drones < root.len() {
+        return Err(PlanError::TooFewDrones {
+            tick: 0,
+            pixels: root.len(),
+            drones,
+        });
+    }
+    let clearance = limits.safe_distance + margin;
+    let mut grid = SpatialHash::new(clearance);
+    let mut positions: Vec<Vec3> = Vec::with_capacity(drones);
+    for p in root.pixels() {
+        grid.insert(p.position, positions.len() as u32);
+        positions.push(p.position);
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_1a17);
+    let wanted = drones - root.len();
+    let attempts_per_drone = 200;
+    while positions.len() < drones {
+        let mut placed = false;
+        for _ in 0..attempts_per_drone {
+            let candidate = Vec3::new(
+                rng.random_range(parking.min.x..=parking.max.x),
+                rng.random_range(parking.min.y..=parking.max.y),
+                rng.random_range(parking.min.z..=parking.max.z),
+            );
+            let mut free = true;
+            grid.for_each_near(candidate, clearance, |j| {
+                free &= positions[j as usize].distance(candidate) >= clearance;
+            });
+            if free {
+                grid.insert(candidate, positions.len() as u32);
+                positions.push(candidate);
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            return Err(PlanError::NoRoomToPark {
+                placed: positions.len() - root.len(),
+                wanted,
+                min: parking.min,
+                max: parking.max,
+            });
+        }
+    }
+    let mut plan = FramePlan::holding(positions, root.len());
+    for i in 0..root.len() {
+        plan.assign(i, i);
+    }
+    Ok(plan)
+}

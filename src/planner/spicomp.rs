@@ -1,0 +1,1201 @@
+//! SPICOMP: sampling-based pixel contingency formation planning (§VI).
+//!
+//! Frames are planned in depth-first order from the root. For each new frame the **forward
+//! search** keeps tracked pixels on their drones, gives each hopping pixel a drone within one
+//! step's reach by RandomAssignment (weights `1/(D+ε)`, most-constrained pixel first), and
+//! resolves conflicts: a conflicting hopper is re-sampled, an idle drone in a tracked sprite's
+//! way steps aside. The **backward search** (RelocateHidden) then serves the pixels still
+//! without a drone: for every free drone it finds the earliest frame on the branch from which
+//! the drone is idle everywhere below (so rewriting its motion cannot disturb any other
+//! branch), keeps the drones that can reach the pixel in time, samples one, and plans its
+//! relocation as a straight line checked against everything already planned — on the branch
+//! and, where the drone now holds a new place, in the branches hanging off it.
+//!
+//! Up to `Trial_max` fresh samples are tried per frame; a frame that still fails sends the
+//! search back to re-plan its parent (only frames planned in the same call: frames planned
+//! earlier are verified and may already be flying). Plans of frames that stay in the tree are
+//! kept between calls, so a call that adds no frame costs almost nothing (the paper's reuse).
+
+use super::bitset::BitSet;
+use super::{PlanError, PlannerParams};
+use crate::model::{ContingencyPlan, FrameId, FramePlan, FrameTree, NO_DRONE, NO_PIXEL};
+use crate::motion::{DelayedMove, Limits, SpatialHash, min_distance_delayed};
+use glam::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::time::{Duration, Instant};
+
+/// What one call of [`Spicomp::plan`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlanReport {
+    /// Frames planned in this call.
+    pub planned_frames: usize,
+    /// Hopping pixels served by the forward search.
+    pub forward_assignments: usize,
+    /// Hopping pixels served by relocating a hidden drone (backward search).
+    pub relocations: usize,
+    /// Idle drones moved out of a tracked sprite's way.
+    pub dodges: usize,
+    /// Trials made over all frames.
+    pub trials: u32,
+    /// Times the search went back to re-plan a parent frame.
+    pub backtracks: u32,
+    /// Wall-clock time of the call.
+    pub elapsed: Duration,
+}
+
+/// Planner-side bookkeeping of one planned frame.
+#[derive(Clone, Debug)]
+struct FrameAux {
+    /// Drones by their position at this frame's time (the broad phase for this step).
+    grid: SpatialHash,
+    /// Drones active at this frame: lit, or moved during the step into it.
+    own: BitSet,
+    /// Drones active anywhere in this frame's planned subtree (including itself).
+    subtree: BitSet,
+}
+
+/// One logged change to a committed frame, undone when a trial fails.
+#[derive(Clone, Debug)]
+enum Undo {
+    Motion {
+        frame: FrameId,
+        drone: u32,
+        position: Vec3,
+        depart: f32,
+    },
+    Own {
+        frame: FrameId,
+        drone: u32,
+        was: bool,
+    },
+    Subtree {
+        frame: FrameId,
+        drone: u32,
+        was: bool,
+    },
+}
+
+/// Why one trial failed.
+enum TrialFailure {
+    /// No sample can fix this (the frame tree itself is infeasible).
+    Fatal(PlanError),
+    /// These pixels found no drone this time.
+    Short(Vec<usize>),
+}
+
+/// A frame being planned: its formation, assignment and broad phase, before it is committed.
+struct Draft {
+    plan: FramePlan,
+    grid: SpatialHash,
+    own: BitSet,
+    /// Drones carrying a tracked pixel (fixed by the specification).
+    tracked: BitSet,
+    /// Drones given a hopping pixel by the forward search in this trial.
+    hopper: BitSet,
+}
+
+/// The SPICOMP planner, holding the contingency plan it maintains across calls.
+#[derive(Clone, Debug)]
+pub struct Spicomp {
+    limits: Limits,
+    params: PlannerParams,
+    step: f64,
+    drones: usize,
+    plan: ContingencyPlan,
+    aux: FxHashMap<FrameId, FrameAux>,
+    rng: ChaCha8Rng,
+    undo_log: Vec<Undo>,
+}
+
+/// A planned relocation of one hidden drone: hold at `start` until `depart`, fly straight,
+/// reach `target` at `arrive` and hold there.
+#[derive(Copy, Clone, Debug)]
+struct Relocation {
+    drone: u32,
+    start: Vec3,
+    target: Vec3,
+    depart: f64,
+    arrive: f64,
+}
+
+impl Relocation {
+    fn at(&self, t: f64) -> Vec3 {
+        if t <= self.depart {
+            self.start
+        } else if t >= self.arrive {
+            self.target
+        } else {
+            let s = ((t - self.depart) / (self.arrive - self.depart)) as f32;
+            self.start.lerp(self.target, s)
+        }
+    }
+
+    /// The step from `t0` to `t0 + step` as a delayed straight move.
+    fn step_move(&self, t0: f64, step: f64) -> DelayedMove {
+        let delay = if self.depart > t0 {
+            (self.depart - t0).min(step) as f32
+        } else {
+            0.0
+        };
+        DelayedMove {
+            from: self.at(t0),
+            to: self.at(t0 + step),
+            delay,
+        }
+    }
+}
+
+impl Spicomp {
+    /// A planner for `tree` whose root is shown by `root_plan` (the initial formation `S_0`).
+    pub fn new(
+        tree: &FrameTree,
+        root_plan: FramePlan,
+        limits: Limits,
+        params: PlannerParams,
+    ) -> Spicomp {
+        let drones = root_plan.drone_count();
+        let rng = ChaCha8Rng::seed_from_u64(params.seed);
+        let mut planner = Spicomp {
+            limits,
+            step: tree.step(),
+            drones,
+            plan: ContingencyPlan::new(),
+            aux: FxHashMap::default(),
+            rng,
+            undo_log: Vec::new(),
+            params,
+        };
+        let root = tree.root();
+        let aux = planner.aux_for(&root_plan, None);
+        planner.plan.insert(root, root_plan);
+        planner.aux.insert(root, aux);
+        planner
+    }
+
+    /// The limits planned under.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &PlannerParams {
+        &self.params
+    }
+
+    /// Changes the parameters (e.g. the time budget) for later calls.
+    pub fn set_params(&mut self, params: PlannerParams) {
+        self.params = params;
+    }
+
+    /// Number of drones.
+    pub fn drone_count(&self) -> usize {
+        self.drones
+    }
+
+    /// The contingency plan: a [`FramePlan`] for every planned frame.
+    pub fn contingency_plan(&self) -> &ContingencyPlan {
+        &self.plan
+    }
+
+    /// The plan of one frame, if planned.
+    pub fn frame_plan(&self, frame: FrameId) -> Option<&FramePlan> {
+        self.plan.get(frame)
+    }
+
+    /// Drops the plans of frames removed from the tree (Algorithm 1, lines 11 and 13).
+    pub fn forget(&mut self, removed: &[FrameId]) {
+        for &f in removed {
+            self.plan.remove(f);
+            self.aux.remove(&f);
+        }
+    }
+
+    /// Drops the plan of a frame and everything planned below it, so the next call re-plans
+    /// them (the controller uses this when a planned step fails verification).
+    pub fn unplan_subtree(&mut self, tree: &FrameTree, frame: FrameId) {
+        if frame == tree.root() {
+            return;
+        }
+        let mut stack = vec![frame];
+        while let Some(f) = stack.pop() {
+            self.plan.remove(f);
+            self.aux.remove(&f);
+            stack.extend(tree.live_children(f));
+        }
+    }
+
+    /// Builds the broad phase and activity bits of a frame plan.
+    fn aux_for(&self, plan: &FramePlan, parent: Option<&FramePlan>) -> FrameAux {
+        let mut grid = SpatialHash::new(self.query_radius());
+        let mut own = BitSet::new(self.drones);
+        for (i, &p) in plan.positions.iter().enumerate() {
+            grid.insert(p, i as u32);
+            let moved = parent.is_some_and(|pp| pp.positions[i] != p);
+            if moved || plan.pixel_of[i] != NO_PIXEL {
+                own.set(i, true);
+            }
+        }
+        FrameAux {
+            grid,
+            subtree: own.clone(),
+            own,
+        }
+    }
+
+    fn clearance(&self) -> f32 {
+        self.limits.safe_distance + self.params.clearance_margin
+    }
+
+    /// How far apart two drones' end positions can be and still conflict within one step.
+    fn query_radius(&self) -> f32 {
+        self.clearance() + 2.0 * self.limits.reach(self.step)
+    }
+
+    fn hold(&self) -> f64 {
+        self.params.hold_fraction as f64 * self.step
+    }
+
+    /// Plans every frame of `tree` that has no plan yet. Frames already planned keep their
+    /// plans. On failure the frames planned so far are kept (they are complete and safe) and the
+    /// error says which frame could not be planned and why.
+    pub fn plan(&mut self, tree: &FrameTree) -> Result<PlanReport, PlanError> {
+        let start = Instant::now();
+        if !self.plan.contains(tree.root()) {
+            return Err(PlanError::NoRootPlan);
+        }
+        self.aux.retain(|&f, _| tree.contains(f));
+        self.refresh_subtree_bits(tree);
+        let mut report = PlanReport::default();
+        let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
+        let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
+        loop {
+            let Some(frame) = tree
+                .depth_first()
+                .into_iter()
+                .find(|&f| !self.plan.contains(f))
+            else {
+                break;
+            };
+            if let Some(budget) = self.params.time_budget
+                && start.elapsed() > budget
+            {
+                return Err(PlanError::OutOfTime {
+                    budget_ms: budget.as_secs_f64() * 1e3,
+                    unplanned: self.unplanned(tree),
+                });
+            }
+            match self.plan_frame(tree, frame, &mut report, start) {
+                Ok(()) => {
+                    planned_here.insert(frame);
+                    report.planned_frames += 1;
+                }
+                Err(error) => {
+                    let target = self.backtrack_target(tree, frame, &planned_here, &backtracked);
+                    match target {
+                        Some(target) if report.backtracks < self.params.max_backtracks => {
+                            report.backtracks += 1;
+                            *backtracked.entry(target).or_default() += 1;
+                            self.unplan_subtree(tree, target);
+                            self.refresh_subtree_bits(tree);
+                        }
+                        _ => return Err(error),
+                    }
+                }
+            }
+        }
+        report.elapsed = start.elapsed();
+        Ok(report)
+    }
+
+    /// Frames of `tree` without a plan.
+    pub fn unplanned(&self, tree: &FrameTree) -> usize {
+        tree.depth_first()
+            .into_iter()
+            .filter(|&f| !self.plan.contains(f))
+            .count()
+    }
+
+    /// The ancestor to re-plan after `frame` failed: its parent, or higher once the parent has
+    /// been re-planned a few times; only frames planned in this call qualify.
+    fn backtrack_target(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        planned_here: &FxHashSet<FrameId>,
+        backtracked: &FxHashMap<FrameId, u32>,
+    ) -> Option<FrameId> {
+        const TRIES_PER_ANCESTOR: u32 = 3;
+        let mut target = tree.node(frame).parent()?;
+        loop {
+            if !planned_here.contains(&target) || target == tree.root() {
+                return None;
+            }
+            if backtracked.get(&target).copied().unwrap_or(0) < TRIES_PER_ANCESTOR {
+                return Some(target);
+            }
+            target = tree.node(target).parent()?;
+        }
+    }
+
+    /// Recomputes every frame's subtree activity from the frames' own activity.
+    fn refresh_subtree_bits(&mut self, tree: &FrameTree) {
+        let order = tree.depth_first();
+        for &f in order.iter().rev() {
+            let Some(aux) = self.aux.get(&f) else {
+                continue;
+            };
+            let mut subtree = aux.own.clone();
+            for c in tree.live_children(f) {
+                if let Some(child) = self.aux.get(&c) {
+                    subtree.union_with(&child.subtree);
+                }
+            }
+            self.aux.get_mut(&f).expect("present").subtree = subtree;
+        }
+    }
+
+    fn plan_frame(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        report: &mut PlanReport,
+        start: Instant,
+    ) -> Result<(), PlanError> {
+        let node = tree.get(frame)?;
+        let parent = node.parent().ok_or(PlanError::NoRootPlan)?;
+        if node.frame.len() > self.drones {
+            return Err(PlanError::TooFewDrones {
+                tick: node.tick,
+                pixels: node.frame.len(),
+                drones: self.drones,
+            });
+        }
+        let path = tree.path_from_root(parent);
+        let mut last_short = Vec::new();
+        for _trial in 1..=self.params.trial_max {
+            report.trials += 1;
+            let savepoint = self.undo_log.len();
+            let counts = (report.forward_assignments, report.relocations, report.dodges);
+            match self.try_frame(tree, frame, &path, report) {
+                Ok(draft) => {
+                    self.commit(frame, &path, draft);
+                    self.undo_log.clear();
+                    return Ok(());
+                }
+                Err(failure) => {
+                    self.rollback(savepoint);
+                    (
+                        report.forward_assignments,
+                        report.relocations,
+                        report.dodges,
+                    ) = counts;
+                    match failure {
+                        TrialFailure::Fatal(e) => return Err(e),
+                        TrialFailure::Short(short) => last_short = short,
+                    }
+                }
+            }
+            if let Some(budget) = self.params.time_budget
+                && start.elapsed() > budget
+            {
+                return Err(PlanError::OutOfTime {
+                    budget_ms: budget.as_secs_f64() * 1e3,
+                    unplanned: self.unplanned(tree),
+                });
+            }
+        }
+        Err(self.unreachable_error(tree, frame, &path, &last_short))
+    }
+
+    fn try_frame(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        report: &mut PlanReport,
+    ) -> Result<Draft, TrialFailure> {
+        let parent = *path.last().expect("path ends at the parent");
+        let node = tree.node(frame);
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let mut draft = Draft {
+            plan: FramePlan::holding(parent_plan.positions.clone(), node.frame.len()),
+            grid: self.aux[&parent].grid.clone(),
+            own: BitSet::new(self.drones),
+            tracked: BitSet::new(self.drones),
+            hopper: BitSet::new(self.drones),
+        };
+        self.place_tracked(tree, frame, parent, &mut draft)?;
+        let mut pending: Vec<usize> = draft.plan.unassigned_pixels().collect();
+        let mut excluded: FxHashSet<(usize, u32)> = FxHashSet::default();
+        const ROUNDS: usize = 4;
+        for round in 0..ROUNDS {
+            report.forward_assignments +=
+                self.forward_assign(tree, frame, parent, &mut draft, &pending, &excluded);
+            let freed = self.resolve_conflicts(tree, frame, parent, &mut draft, &mut excluded, report)?;
+            pending = draft.plan.unassigned_pixels().collect();
+            if freed == 0 || round + 1 == ROUNDS {
+                break;
+            }
+        }
+        if !pending.is_empty() && self.params.backward_search {
+            report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
+            pending = draft.plan.unassigned_pixels().collect();
+        }
+        if pending.is_empty() {
+            Ok(draft)
+        } else {
+            Err(TrialFailure::Short(pending))
+        }
+    }
+
+    /// Tracked pixels keep their drone and follow their straight line.
+    fn place_tracked(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+    ) -> Result<(), TrialFailure> {
+        let node = tree.node(frame);
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let reach = self.limits.reach(self.step);
+        for w in &node.tracking {
+            let drone = parent_plan.drone_of[w.start as usize];
+            let end = node.frame.pixels()[w.end as usize].position;
+            if drone == NO_DRONE {
+                continue; // the parent pixel has no drone: treat the end pixel as hopping
+            }
+            let distance = parent_plan.positions[drone as usize].distance(end);
+            if distance > reach * 1.0001 {
+                return Err(TrialFailure::Fatal(PlanError::TrackTooFast {
+                    tick: node.tick,
+                    pixel: w.end,
+                    distance,
+                    reach,
+                }));
+            }
+            draft.move_to(drone as usize, end, 0.0, &parent_plan.positions);
+            draft.plan.assign(w.end as usize, drone as usize);
+            draft.tracked.set(drone as usize, true);
+            draft.own.set(drone as usize, true);
+        }
+        Ok(())
+    }
+
+    /// How long drone `i` must hold still at the start of a step out of `plan`'s frame: a drone
+    /// showing a pixel there holds it lit for the hold time.
+    fn hold_after(&self, plan: &FramePlan, i: usize) -> f64 {
+        if plan.pixel_of[i] != NO_PIXEL {
+            self.hold()
+        } else {
+            0.0
+        }
+    }
+
+    /// RandomAssignment within one step: returns how many pixels got a drone.
+    fn forward_assign(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+        pixels: &[usize],
+        excluded: &FxHashSet<(usize, u32)>,
+    ) -> usize {
+        let node = tree.node(frame);
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let parent_grid = &self.aux[&parent].grid;
+        let full_reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let mut candidates: Vec<(usize, Vec<(u32, f32)>)> = pixels
+            .iter()
+            .map(|&p| {
+                let q = node.frame.pixels()[p].position;
+                let mut list = Vec::new();
+                parent_grid.for_each_near(q, full_reach, |u| {
+                    if !draft.is_free(u as usize, &parent_plan.positions)
+                        || excluded.contains(&(p, u))
+                    {
+                        return;
+                    }
+                    let d = parent_plan.positions[u as usize].distance(q);
+                    let hold = self.hold_after(parent_plan, u as usize);
+                    let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
+                    if d <= reach || d == 0.0 {
+                        list.push((u, d));
+                    }
+                });
+                list.sort_by_key(|&(u, _)| u);
+                (p, list)
+            })
+            .collect();
+        // Most constrained pixel first (fewest candidates), ties by index for determinism.
+        candidates.sort_by_key(|(p, list)| (list.len(), *p));
+        let mut assigned = 0;
+        for (p, list) in candidates {
+            let free: Vec<(u32, f32)> = list
+                .into_iter()
+                .filter(|&(u, _)| draft.is_free(u as usize, &parent_plan.positions))
+                .collect();
+            let Some((u, d)) = sample_weighted(&mut self.rng, &free, self.params.epsilon) else {
+                continue;
+            };
+            let q = node.frame.pixels()[p].position;
+            let delay = if d == 0.0 {
+                0.0
+            } else {
+                self.hold_after(parent_plan, u as usize) as f32
+            };
+            draft.move_to(u as usize, q, delay, &parent_plan.positions);
+            draft.plan.assign(p, u as usize);
+            draft.hopper.set(u as usize, true);
+            draft.own.set(u as usize, true);
+            assigned += 1;
+        }
+        assigned
+    }
+
+    /// Finds conflicts among the drones that move in the draft's step and repairs them:
+    /// hoppers give their pixel back (and are not tried for it again), idle drones step aside.
+    /// Returns how many pixels were freed.
+    fn resolve_conflicts(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+        excluded: &mut FxHashSet<(usize, u32)>,
+        report: &mut PlanReport,
+    ) -> Result<usize, TrialFailure> {
+        const ROUNDS: usize = 8;
+        let parent_plan = self.plan.get(parent).expect("parent planned").clone();
+        let mut freed = 0;
+        for _ in 0..ROUNDS {
+            let conflicts = self.draft_conflicts(&parent_plan, draft);
+            if conflicts.is_empty() {
+                return Ok(freed);
+            }
+            let mut handled = FxHashSet::default();
+            for (a, b, distance) in conflicts {
+                if handled.contains(&a) || handled.contains(&b) {
+                    continue;
+                }
+                let (ta, tb) = (draft.tracked.get(a as usize), draft.tracked.get(b as usize));
+                if ta && tb {
+                    let node = tree.node(frame);
+                    return Err(TrialFailure::Fatal(PlanError::TrackedConflict {
+                        tick: node.tick,
+                        a: draft.plan.pixel_of[a as usize],
+                        b: draft.plan.pixel_of[b as usize],
+                        distance,
+                    }));
+                }
+                // The flexible one: a hopper first, else whichever is not tracked.
+                let (ha, hb) = (draft.hopper.get(a as usize), draft.hopper.get(b as usize));
+                let flexible = if hb || ta {
+                    b
+                } else if ha || tb {
+                    a
+                } else {
+                    b
+                };
+                let other = if flexible == a { b } else { a };
+                handled.insert(flexible);
+                if draft.hopper.get(flexible as usize) {
+                    let pixel = draft.plan.pixel_of[flexible as usize] as usize;
+                    draft.release(flexible as usize, &parent_plan.positions);
+                    excluded.insert((pixel, flexible));
+                    freed += 1;
+                } else if self.dodge(&parent_plan, draft, flexible, other) {
+                    report.dodges += 1;
+                } else {
+                    return Err(TrialFailure::Short(draft.plan.unassigned_pixels().collect()));
+                }
+            }
+        }
+        if self.draft_conflicts(&parent_plan, draft).is_empty() {
+            Ok(freed)
+        } else {
+            Err(TrialFailure::Short(draft.plan.unassigned_pixels().collect()))
+        }
+    }
+
+    /// All pairs (a, b, distance) closer than the clearance during the draft's step, where at
+    /// least one of the two moves.
+    fn draft_conflicts(&self, parent_plan: &FramePlan, draft: &Draft) -> Vec<(u32, u32, f32)> {
+        let step = self.step as f32;
+        let clearance = self.clearance();
+        let radius = self.query_radius();
+        let mut out = Vec::new();
+        for i in 0..self.drones {
+            let from = parent_plan.positions[i];
+            let to = draft.plan.positions[i];
+            if from == to {
+                continue;
+            }
+            let mi = DelayedMove {
+                from,
+                to,
+                delay: draft.plan.depart[i],
+            };
+            draft.grid.for_each_near(to, radius, |j| {
+                let j = j as usize;
+                if j == i {
+                    return;
+                }
+                let mj = DelayedMove {
+                    from: parent_plan.positions[j],
+                    to: draft.plan.positions[j],
+                    delay: draft.plan.depart[j],
+                };
+                let j_moves = mj.from != mj.to;
+                if j_moves && j < i {
+                    return; // the pair is seen from j's side
+                }
+                if draft.tracked.get(i) && draft.tracked.get(j) && same_motion(&mi, &mj) {
+                    return; // one sprite moving rigidly: distances stay as in the frame
+                }
+                let d = min_distance_delayed(&mi, &mj, step);
+                if d < clearance {
+                    out.push((i as u32, j as u32, d));
+                }
+            });
+        }
+        out
+    }
+
+    /// Moves idle drone `w` out of the way of `threat` within one step, if a safe place exists.
+    fn dodge(&self, parent_plan: &FramePlan, draft: &mut Draft, w: u32, threat: u32) -> bool {
+        let wi = w as usize;
+        if draft.tracked.get(wi) || draft.plan.pixel_of[wi] != NO_PIXEL {
+            return false;
+        }
+        let from = parent_plan.positions[wi];
+        let hold = self.hold_after(parent_plan, wi);
+        let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
+        let away = (from - draft.plan.positions[threat as usize]).normalize_or_zero();
+        let directions = [Vec3::Y, away, Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::X, -Vec3::Y];
+        for scale in [0.95, 0.5] {
+            for dir in directions {
+                if dir == Vec3::ZERO {
+                    continue;
+                }
+                let to = from + dir * reach * scale;
+                if to.z < 1.0 {
+                    continue;
+                }
+                let mv = DelayedMove {
+                    from,
+                    to,
+                    delay: hold as f32,
+                };
+                if self
+                    .first_conflict(&parent_plan.positions, &draft.plan, &draft.grid, w, &mv)
+                    .is_none()
+                {
+                    draft.move_to(wi, to, hold as f32, &parent_plan.positions);
+                    draft.own.set(wi, true);
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// The first drone whose motion in a step comes within the clearance of `mv` (drone `v`'s
+    /// candidate motion in that step), if any.
+    fn first_conflict(
+        &self,
+        parent_positions: &[Vec3],
+        plan: &FramePlan,
+        grid: &SpatialHash,
+        v: u32,
+        mv: &DelayedMove,
+    ) -> Option<u32> {
+        let step = self.step as f32;
+        let clearance = self.clearance();
+        let mut hit = None;
+        grid.for_each_near(mv.to, self.query_radius(), |u| {
+            if u == v || hit.is_some() {
+                return;
+            }
+            let mu = DelayedMove {
+                from: parent_positions[u as usize],
+                to: plan.positions[u as usize],
+                delay: plan.depart[u as usize],
+            };
+            if min_distance_delayed(mv, &mu, step) < clearance {
+                hit = Some(u);
+            }
+        });
+        hit
+    }
+
+    /// The earliest path index from which each drone is idle everywhere below on the planned
+    /// tree (so its motion after that frame may be rewritten without touching other branches).
+    fn earliest_free(&self, tree: &FrameTree, frame: FrameId, path: &[FrameId]) -> Vec<u16> {
+        let n = self.drones;
+        let mut earliest = vec![0u16; n];
+        let mut settled = BitSet::new(n);
+        for j in (0..path.len()).rev() {
+            let f = path[j];
+            let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
+            let mut busy = self.aux[&f].own.clone();
+            for c in tree.live_children(f) {
+                if c != next_on_path
+                    && let Some(aux) = self.aux.get(&c)
+                {
+                    busy.union_with(&aux.subtree);
+                }
+            }
+            for (w, (&b, &s)) in busy.words().iter().zip(settled.words()).enumerate() {
+                let mut fresh = b & !s;
+                while fresh != 0 {
+                    let bit = fresh.trailing_zeros() as usize;
+                    fresh &= fresh - 1;
+                    let i = w * 64 + bit;
+                    if i < n {
+                        earliest[i] = j as u16;
+                    }
+                }
+            }
+            settled.union_with(&busy);
+        }
+        earliest
+    }
+
+    /// RelocateHidden: serves `pixels` by relocating free drones from their earliest free
+    /// states. Returns how many pixels got a drone.
+    fn relocate_hidden(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        draft: &mut Draft,
+        pixels: &[usize],
+    ) -> usize {
+        let parent = *path.last().expect("path ends at the parent");
+        let earliest = self.earliest_free(tree, frame, path);
+        let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
+        let t_frame = tree.time(frame);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let parent_positions = self.plan.get(parent).expect("parent planned").positions.clone();
+        // Every free drone's earliest free state: where, and from when it may move.
+        let free: Vec<(u32, Vec3, f64)> = (0..self.drones)
+            .filter(|&i| draft.is_free(i, &parent_positions))
+            .map(|i| {
+                let j = earliest[i] as usize;
+                let plan_j = self.plan.get(path[j]).expect("path planned");
+                let ready = times[j] + self.hold_after(plan_j, i);
+                (i as u32, plan_j.positions[i], ready)
+            })
+            .filter(|&(_, _, ready)| ready < t_frame)
+            .collect();
+        let node = tree.node(frame);
+        let mut lists: Vec<(usize, Vec<(u32, f32)>)> = pixels
+            .iter()
+            .map(|&p| {
+                let q = node.frame.pixels()[p].position;
+                let list = free
+                    .iter()
+                    .filter_map(|&(i, at, ready)| {
+                        let d = at.distance(q);
+                        ((d as f64) <= vmax * (t_frame - ready)).then_some((i, d))
+                    })
+                    .collect();
+                (p, list)
+            })
+            .collect();
+        lists.sort_by_key(|(p, list)| (list.len(), *p));
+        let mut served = 0;
+        for (p, list) in lists {
+            let q = node.frame.pixels()[p].position;
+            let mut options: Vec<(u32, f32)> = list
+                .into_iter()
+                .filter(|&(i, _)| draft.is_free(i as usize, &parent_positions))
+                .collect();
+            for _ in 0..self.params.relocation_candidates {
+                let Some((i, _)) = sample_weighted(&mut self.rng, &options, self.params.epsilon)
+                else {
+                    break;
+                };
+                options.retain(|&(u, _)| u != i);
+                let j = earliest[i as usize] as usize;
+                let plan_j = self.plan.get(path[j]).expect("path planned");
+                let start = plan_j.positions[i as usize];
+                let ready = times[j] + self.hold_after(plan_j, i as usize);
+                if let Some(relocation) =
+                    self.find_relocation(tree, frame, path, &times, draft, i, j, start, ready, q)
+                {
+                    self.apply_relocation(tree, frame, path, &times, draft, j, &relocation, p);
+                    served += 1;
+                    break;
+                }
+            }
+        }
+        served
+    }
+
+    /// Tries straight-line relocations (even speed, late departure, early arrival) and returns
+    /// the first that is safe on the branch and in the branches it touches.
+    fn find_relocation(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &Draft,
+        drone: u32,
+        from_index: usize,
+        start: Vec3,
+        ready: f64,
+        target: Vec3,
+    ) -> Option<Relocation> {
+        let t_frame = tree.time(frame);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let flight = start.distance(target) as f64 / vmax;
+        let even = (ready, t_frame);
+        let late = ((t_frame - flight).max(ready), t_frame);
+        let early_arrival = {
+            let t = ready + flight;
+            let ticks_after = ((t - times[from_index]) / self.step - 1e-9).ceil();
+            (times[from_index] + ticks_after * self.step).min(t_frame)
+        };
+        let early = (ready, early_arrival.max(ready));
+        for (depart, arrive) in [even, late, early] {
+            let relocation = Relocation {
+                drone,
+                start,
+                target,
+                depart,
+                arrive,
+            };
+            if self.relocation_is_safe(tree, frame, path, times, draft, from_index, &relocation) {
+                return Some(relocation);
+            }
+        }
+        None
+    }
+
+    fn relocation_is_safe(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &Draft,
+        from_index: usize,
+        r: &Relocation,
+    ) -> bool {
+        let step = self.step;
+        // Steps along the branch, into path frames after the earliest free one.
+        for j in from_index + 1..path.len() {
+            let g = path[j];
+            let mv = r.step_move(times[j - 1], step);
+            if mv.speed(step as f32) > self.limits.max_speed {
+                return false;
+            }
+            let parent_positions = &self.plan.get(path[j - 1]).expect("planned").positions;
+            let plan_g = self.plan.get(g).expect("planned");
+            if self
+                .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
+                .is_some()
+            {
+                return false;
+            }
+        }
+        // The last step, into the frame being planned.
+        let parent_positions = &self
+            .plan
+            .get(*path.last().expect("parent"))
+            .expect("planned")
+            .positions;
+        let last = r.step_move(times[path.len() - 1], step);
+        if last.speed(step as f32) > self.limits.max_speed
+            || self
+                .first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
+                .is_some()
+        {
+            return false;
+        }
+        // Branches hanging off the path after the earliest free frame: the drone now holds
+        // where the relocation has brought it at the branch point.
+        let mut safe = true;
+        self.for_each_off_path(tree, frame, path, from_index, |g, j| {
+            if !safe {
+                return;
+            }
+            let hold_at = r.at(times[j]);
+            let plan_g = self.plan.get(g).expect("planned");
+            let parent_of_g = tree.node(g).parent().expect("off-path frames have parents");
+            let parent_positions = &self.plan.get(parent_of_g).expect("planned").positions;
+            let idle_before = plan_g.positions[r.drone as usize] == r.start
+                && parent_positions[r.drone as usize] == r.start;
+            let hold = DelayedMove::hold(hold_at);
+            if !idle_before
+                || self
+                    .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &hold)
+                    .is_some()
+            {
+                safe = false;
+            }
+        });
+        safe
+    }
+
+    /// Calls `f(g, j)` for every planned frame `g` in a subtree hanging off the path at path
+    /// index `j > from_index` (children of `path[j]` not on the path, and their descendants).
+    fn for_each_off_path(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        from_index: usize,
+        mut f: impl FnMut(FrameId, usize),
+    ) {
+        for j in from_index + 1..path.len() {
+            let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
+            let mut stack: Vec<FrameId> = tree
+                .live_children(path[j])
+                .filter(|&c| c != next_on_path && self.plan.contains(c))
+                .collect();
+            while let Some(g) = stack.pop() {
+                f(g, j);
+                stack.extend(tree.live_children(g).filter(|&c| self.plan.contains(c)));
+            }
+        }
+    }
+
+    fn apply_relocation(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &mut Draft,
+        from_index: usize,
+        r: &Relocation,
+        pixel: usize,
+    ) {
+        let i = r.drone as usize;
+        for j in from_index + 1..path.len() {
+            let mv = r.step_move(times[j - 1], self.step);
+            let moved = mv.from != mv.to;
+            self.write_motion(path[j], r.drone, mv.to, mv.delay);
+            if moved {
+                self.mark_active(tree, path[j], r.drone);
+            }
+        }
+        let mut holds = Vec::new();
+        self.for_each_off_path(tree, frame, path, from_index, |g, j| {
+            holds.push((g, r.at(times[j])));
+        });
+        for (g, at) in holds {
+            self.write_motion(g, r.drone, at, 0.0);
+        }
+        let parent_positions = &self
+            .plan
+            .get(*path.last().expect("parent"))
+            .expect("planned")
+            .positions;
+        let last = r.step_move(times[path.len() - 1], self.step);
+        draft.move_to(i, last.to, last.delay, parent_positions);
+        draft.plan.assign(pixel, i);
+        draft.own.set(i, true);
+    }
+
+    /// Rewrites one drone's motion into a committed frame, logging the old one.
+    fn write_motion(&mut self, frame: FrameId, drone: u32, position: Vec3, depart: f32) {
+        let plan = self.plan.get_mut(frame).expect("planned");
+        let i = drone as usize;
+        let (old_position, old_depart) = (plan.positions[i], plan.depart[i]);
+        if old_position == position && old_depart == depart {
+            return;
+        }
+        plan.positions[i] = position;
+        plan.depart[i] = depart;
+        let aux = self.aux.get_mut(&frame).expect("aux of planned frame");
+        aux.grid.remove(old_position, drone);
+        aux.grid.insert(position, drone);
+        self.undo_log.push(Undo::Motion {
+            frame,
+            drone,
+            position: old_position,
+            depart: old_depart,
+        });
+    }
+
+    /// Marks a drone active at `frame`, and in the subtrees of all its ancestors.
+    fn mark_active(&mut self, tree: &FrameTree, frame: FrameId, drone: u32) {
+        let i = drone as usize;
+        let aux = self.aux.get_mut(&frame).expect("aux");
+        if !aux.own.get(i) {
+            aux.own.set(i, true);
+            self.undo_log.push(Undo::Own {
+                frame,
+                drone,
+                was: false,
+            });
+        }
+        let mut cur = Some(frame);
+        while let Some(f) = cur {
+            let aux = self.aux.get_mut(&f).expect("aux");
+            if aux.subtree.get(i) {
+                break; // ancestors already have it
+            }
+            aux.subtree.set(i, true);
+            self.undo_log.push(Undo::Subtree {
+                frame: f,
+                drone,
+                was: false,
+            });
+            cur = tree.node(f).parent();
+        }
+    }
+
+    fn rollback(&mut self, savepoint: usize) {
+        while self.undo_log.len() > savepoint {
+            match self.undo_log.pop().expect("non-empty") {
+                Undo::Motion {
+                    frame,
+                    drone,
+                    position,
+                    depart,
+                } => {
+                    let plan = self.plan.get_mut(frame).expect("planned");
+                    let i = drone as usize;
+                    let now = plan.positions[i];
+                    plan.positions[i] = position;
+                    plan.depart[i] = depart;
+                    let aux = self.aux.get_mut(&frame).expect("aux");
+                    aux.grid.remove(now, drone);
+                    aux.grid.insert(position, drone);
+                }
+                Undo::Own { frame, drone, was } => {
+                    self.aux.get_mut(&frame).expect("aux").own.set(drone as usize, was)
+                }
+                Undo::Subtree { frame, drone, was } => {
+                    self.aux.get_mut(&frame).expect("aux").subtree.set(drone as usize, was)
+                }
+            }
+        }
+    }
+
+    fn commit(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
+        for &f in path {
+            self.aux
+                .get_mut(&f)
+                .expect("path planned")
+                .subtree
+                .union_with(&draft.own);
+        }
+        self.aux.insert(
+            frame,
+            FrameAux {
+                grid: draft.grid,
+                subtree: draft.own.clone(),
+                own: draft.own,
+            },
+        );
+        self.plan.insert(frame, draft.plan);
+    }
+
+    /// Builds the failure report for a frame that stayed short: which pixel, and how near the
+    /// nearest free drone is.
+    fn unreachable_error(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        short: &[usize],
+    ) -> PlanError {
+        let node = tree.node(frame);
+        let t_frame = tree.time(frame);
+        let pixel = short.first().copied().unwrap_or(0);
+        let position = node
+            .frame
+            .pixels()
+            .get(pixel)
+            .map_or(Vec3::ZERO, |p| p.position);
+        let earliest = self.earliest_free(tree, frame, path);
+        let mut nearest = (f32::INFINITY, f64::INFINITY);
+        for (i, &e) in earliest.iter().enumerate() {
+            let j = if self.params.backward_search {
+                e as usize
+            } else {
+                path.len() - 1
+            };
+            let plan_j = self.plan.get(path[j]).expect("path planned");
+            let d = plan_j.positions[i].distance(position);
+            if d < nearest.0 {
+                let ready = tree.time(path[j]) + self.hold_after(plan_j, i);
+                nearest = (d, ready + d as f64 / self.limits.max_speed as f64);
+            }
+        }
+        PlanError::Unreachable {
+            frame,
+            tick: node.tick,
+            time: t_frame,
+            short: short.len(),
+            pixel,
+            position,
+            nearest_distance: nearest.0,
+            nearest_arrival: nearest.1,
+            trials: self.params.trial_max,
+        }
+    }
+}
+
+impl Draft {
+    /// Whether drone `i` is still unused in this frame (holding, dark, not tracked).
+    fn is_free(&self, i: usize, parent_positions: &[Vec3]) -> bool {
+        self.plan.pixel_of[i] == NO_PIXEL && self.plan.positions[i] == parent_positions[i]
+    }
+
+    fn move_to(&mut self, i: usize, to: Vec3, delay: f32, parent_positions: &[Vec3]) {
+        let now = self.plan.positions[i];
+        if now != to {
+            self.grid.remove(now, i as u32);
+            self.grid.insert(to, i as u32);
+        }
+        self.plan.positions[i] = to;
+        self.plan.depart[i] = if to == parent_positions[i] { 0.0 } else { delay };
+    }
+
+    /// Takes a hopper's pixel back and returns it to holding.
+    fn release(&mut self, i: usize, parent_positions: &[Vec3]) {
+        let pixel = self.plan.pixel_of[i];
+        if pixel != NO_PIXEL {
+            self.plan.drone_of[pixel as usize] = NO_DRONE;
+            self.plan.pixel_of[i] = NO_PIXEL;
+        }
+        self.move_to(i, parent_positions[i], 0.0, parent_positions);
+        self.hopper.set(i, false);
+        self.own.set(i, false);
+    }
+}
+
+/// Whether two moves are the same rigid translation over the step.
+fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
+    a.delay == b.delay && ((a.to - a.from) - (b.to - b.from)).length_squared() < 1e-10
+}
+
+/// Samples one candidate with probability proportional to `1 / (D + ε)`.
+fn sample_weighted(rng: &mut ChaCha8Rng, candidates: &[(u32, f32)], epsilon: f32) -> Option<(u32, f32)> {
+    if candidates.is_empty() {
+        return None;
+    }
+    let total: f64 = candidates
+        .iter()
+        .map(|&(_, d)| 1.0 / (d as f64 + epsilon as f64))
+        .sum();
+    let mut x = rng.random::<f64>() * total;
+    for &(u, d) in candidates {
+        x -= 1.0 / (d as f64 + epsilon as f64);
+        if x <= 0.0 {
+            return Some((u, d));
+        }
+    }
+    candidates.last().copied()
+}
