@@ -8,3 +8,23 @@ pub use show_file::{
     FORMAT_NAME, FORMAT_VERSION, ShowFileError, read_show, show_from_json, show_to_json,
     write_show,
 };
+
+mod csv;
+mod error;
+mod flight;
+mod lights;
+mod skyc;
+
+pub use csv::{CsvOptions, csv_zip_bytes, write_csv_zip};
+pub use error::{ExportError, SKYBRUSH_MAX_DRONES};
+pub use flight::{
+    FlightOptions, SKYBRUSH_VERTICAL_SPEED, Segments, complete_flight, with_takeoff_and_landing,
+    without_takeoff_and_landing,
+};
+pub use lights::{
+    FRAMES_PER_SECOND, LightProgram, LightSegment, decode_lights, encode_lights, frame_at,
+    read_leb128, write_leb128,
+};
+pub use skyc::{
+    ExportSummary, SkycOptions, skybrush_to_world, skyc_bytes, world_to_skybrush, write_skyc,
+};
