@@ -1,0 +1,451 @@
+//! Continuous-time separation over a whole show.
+//!
+//! The time axis from the first to the last waypoint of any drone is cut into windows no longer
+//! than a tick and no longer than the time a drone at full speed needs to cross the safe
+//! distance. In each window every drone's path is clipped to the window; a uniform grid of the
+//! swept boxes (grown by half the safe distance) gives the candidate pairs, and the exact
+//! closest approach of the two piecewise-linear paths (breakpoints of both merged) decides.
+//!
+//! A pair in which neither drone moves during a window (after the first) is skipped: its
+//! distance is constant there and equal to the distance at the end of the previous window, which
+//! was already checked. Windows run in parallel; contacts of one pair that continue from one
+//! window to the next are merged into one.
+
+use super::geometry::{CellGrid, Cursors, Point, cell_of, closest_approach, position_from};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Most windows one sweep uses (longer shows get longer windows; results stay exact).
+const MAX_WINDOWS: usize = 1 << 20;
+
+/// One continuous contact of two drones below the threshold.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub(crate) struct Contact {
+    /// Lower drone index.
+    pub a: u32,
+    /// Higher drone index.
+    pub b: u32,
+    /// Time of the least distance.
+    pub t: f64,
+    /// The least distance.
+    pub distance: f64,
+}
+
+/// The closest pair found, `(distance, a, b, t)`.
+pub(crate) type Closest = (f64, u32, u32, f64);
+
+/// Everything the sweep found.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Sweep {
+    /// Merged contacts, ordered by pair.
+    pub contacts: Vec<Contact>,
+    /// The closest pair among all pairs the broad phase let through (every pair within the
+    /// safe distance is), if any.
+    pub closest: Option<Closest>,
+}
+
+#[derive(Copy, Clone, Debug)]
+struct Hit {
+    a: u32,
+    b: u32,
+    window: usize,
+    distance: f64,
+    t: f64,
+    starts_in: bool,
+    ends_in: bool,
+}
+
+#[derive(Default)]
+struct Scratch {
+    pts: Vec<Point>,
+    offs: Vec<usize>,
+    lo: Vec<DVec3>,
+    hi: Vec<DVec3>,
+    moving: Vec<bool>,
+    big: Vec<bool>,
+    items: Vec<([i64; 3], u32)>,
+    grid: CellGrid,
+    bigs: Vec<u32>,
+}
+
+/// Parameters of one sweep.
+#[derive(Copy, Clone, Debug)]
+pub(crate) struct SweepParams {
+    /// The safe distance, metres.
+    pub safe: f64,
+    /// A pair is in contact when closer than this.
+    pub threshold: f64,
+    /// Speed limit (for sizing windows and cells); non-positive or NaN when unknown.
+    pub max_speed: f64,
+    /// Seconds per tick; non-positive or NaN when unknown.
+    pub step: f64,
+}
+
+/// Checks every pair of drones over all time. `paths[i]` is drone `i`'s path (strictly
+/// increasing finite times); an empty path leaves the drone out.
+pub(crate) fn sweep(paths: &[Vec<Point>], params: SweepParams) -> Sweep {
+    let live: Vec<u32> = (0..paths.len() as u32)
+        .filter(|&i| !paths[i as usize].is_empty())
+        .collect();
+    if live.len() < 2 {
+        return Sweep::default();
+    }
+    let t_lo = live
+        .iter()
+        .map(|&i| paths[i as usize][0].0)
+        .fold(f64::INFINITY, f64::min);
+    let t_hi = live
+        .iter()
+        .map(|&i| paths[i as usize].last().map_or(t_lo, |p| p.0))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let span = (t_hi - t_lo).max(0.0);
+    let safe = if params.safe.is_finite() && params.safe > 0.0 {
+        params.safe
+    } else {
+        0.0
+    };
+    let speed_known = params.max_speed.is_finite() && params.max_speed > 0.0;
+    let mut window = if params.step.is_finite() && params.step > 0.0 {
+        params.step
+    } else {
+        f64::INFINITY
+    };
+    if speed_known && safe > 0.0 {
+        window = window.min(safe / params.max_speed);
+    }
+    let n_windows = if span > 0.0 && window.is_finite() {
+        ((span / window).ceil() as usize).clamp(1, MAX_WINDOWS)
+    } else {
+        1
+    };
+    let window = span / n_windows as f64;
+    let bound = |k: usize| {
+        if k >= n_windows {
+            t_hi
+        } else {
+            t_lo + k as f64 * window
+        }
+    };
+    let reach = if speed_known {
+        params.max_speed * window
+    } else {
+        0.0
+    };
+    let cell = ((safe + reach) * (1.0 + 1e-9)).max(1e-3);
+    let ctx = Ctx {
+        paths,
+        live: &live,
+        margin: safe / 2.0,
+        cell,
+        threshold: params.threshold,
+    };
+    // Consecutive windows per task, so that each drone's cursor only steps forward.
+    let chunk = n_windows.div_ceil(rayon::current_num_threads() * 8).max(1);
+    let starts: Vec<usize> = (0..n_windows).step_by(chunk).collect();
+    let per_window: Vec<(Vec<Hit>, Option<Closest>)> = starts
+        .into_par_iter()
+        .map(|k0| {
+            let mut scratch = Scratch::default();
+            let mut cursors = Cursors::new(live.len());
+            (k0..(k0 + chunk).min(n_windows))
+                .map(|k| ctx.window(&mut scratch, &mut cursors, k, bound(k), bound(k + 1)))
+                .collect::<Vec<_>>()
+        })
+        .flatten_iter()
+        .collect();
+    let mut closest: Option<Closest> = None;
+    let mut hits = Vec::new();
+    for (h, c) in per_window {
+        hits.extend(h);
+        if let Some(c) = c
+            && closest.is_none_or(|b| c.0 < b.0)
+        {
+            closest = Some(c);
+        }
+    }
+    Sweep {
+        contacts: merge(hits),
+        closest,
+    }
+}
+
+/// Merges the hits of one pair whose contact carries over from one checked window to the next.
+/// A contact that is still on at a window's end is still on at the next window the pair is
+/// checked in (windows in between were skipped only because neither drone moved), so a hit
+/// that ends in contact and the pair's next hit, which then starts in contact, are one contact.
+fn merge(mut hits: Vec<Hit>) -> Vec<Contact> {
+    hits.sort_by_key(|h| (h.a, h.b, h.window));
+    let mut out: Vec<Contact> = Vec::new();
+    let mut open: Option<(u32, u32, bool)> = None;
+    for h in hits {
+        let continues = matches!(open, Some((a, b, true)) if a == h.a && b == h.b) && h.starts_in;
+        match out.last_mut() {
+            Some(last) if continues => {
+                if h.distance < last.distance {
+                    last.distance = h.distance;
+                    last.t = h.t;
+                }
+            }
+            _ => out.push(Contact {
+                a: h.a,
+                b: h.b,
+                t: h.t,
+                distance: h.distance,
+            }),
+        }
+        open = Some((h.a, h.b, h.ends_in));
+    }
+    out
+}
+
+struct Ctx<'a> {
+    paths: &'a [Vec<Point>],
+    live: &'a [u32],
+    margin: f64,
+    cell: f64,
+    threshold: f64,
+}
+
+impl Ctx<'_> {
+    fn window(
+        &self,
+        s: &mut Scratch,
+        cursors: &mut Cursors,
+        k: usize,
+        w0: f64,
+        w1: f64,
+    ) -> (Vec<Hit>, Option<Closest>) {
+        let n = self.live.len();
+        s.pts.clear();
+        s.offs.clear();
+        s.lo.clear();
+        s.hi.clear();
+        s.moving.clear();
+        s.big.clear();
+        s.items.clear();
+        s.bigs.clear();
+        for (slot, &d) in self.live.iter().enumerate() {
+            let path = &self.paths[d as usize];
+            let first = s.pts.len();
+            s.offs.push(first);
+            let i0 = cursors.seek(slot, path, w0);
+            let p0 = position_from(path, i0, w0);
+            s.pts.push((w0, p0));
+            if w1 > w0 {
+                let mut i = if path[i0].0 <= w0 { i0 + 1 } else { i0 };
+                while i < path.len() && path[i].0 < w1 {
+                    s.pts.push(path[i]);
+                    i += 1;
+                }
+                let i1 = cursors.seek(slot, path, w1);
+                s.pts.push((w1, position_from(path, i1, w1)));
+            }
+            let (mut lo, mut hi, mut moving) = (p0, p0, false);
+            for &(_, p) in &s.pts[first + 1..] {
+                lo = lo.min(p);
+                hi = hi.max(p);
+                moving |= p != p0;
+            }
+            let lo = lo - DVec3::splat(self.margin);
+            let hi = hi + DVec3::splat(self.margin);
+            let slot = s.lo.len() as u32;
+            let big = (hi - lo).max_element() > self.cell;
+            s.lo.push(lo);
+            s.hi.push(hi);
+            s.moving.push(moving);
+            s.big.push(big);
+            if big {
+                s.bigs.push(slot);
+            } else {
+                s.items.push((cell_of(lo, self.cell), slot));
+            }
+        }
+        s.offs.push(s.pts.len());
+        s.grid.rebuild(&s.items);
+
+        let first_window = k == 0;
+        let needs = |m: &[bool], a: usize, b: usize| first_window || m[a] || m[b];
+        // Of the two drones of a pair, the one that looks the pair up.
+        let turn = |m: &[bool], a: usize, b: usize| {
+            if m[a] == m[b] { a < b } else { m[a] }
+        };
+        let mut hits = Vec::new();
+        let mut closest: Option<Closest> = None;
+        let mut check = |s: &Scratch, a: usize, b: usize| {
+            let (la, ha, lb, hb) = (s.lo[a], s.hi[a], s.lo[b], s.hi[b]);
+            if la.cmpgt(hb).any() || lb.cmpgt(ha).any() {
+                return;
+            }
+            let pa = &s.pts[s.offs[a]..s.offs[a + 1]];
+            let pb = &s.pts[s.offs[b]..s.offs[b + 1]];
+            let ap = closest_approach(pa, pb);
+            let (da, db) = (self.live[a], self.live[b]);
+            let (da, db) = (da.min(db), da.max(db));
+            if closest.is_none_or(|c| ap.distance < c.0) {
+                closest = Some((ap.distance, da, db, ap.t));
+            }
+            if ap.distance < self.threshold {
+                hits.push(Hit {
+                    a: da,
+                    b: db,
+                    window: k,
+                    distance: ap.distance,
+                    t: ap.t,
+                    starts_in: ap.start < self.threshold,
+                    ends_in: ap.end < self.threshold,
+                });
+            }
+        };
+        for a in 0..n {
+            if !first_window && !s.moving[a] && !s.big[a] {
+                continue; // a still drone in the grid is looked up by the movers near it
+            }
+            if s.big[a] {
+                for b in 0..n {
+                    if b != a && needs(&s.moving, a, b) && (!s.big[b] || turn(&s.moving, a, b)) {
+                        check(s, a, b);
+                    }
+                }
+                continue;
+            }
+            let lo = cell_of(s.lo[a], self.cell);
+            let hi = cell_of(s.hi[a], self.cell);
+            let from = lo.map(|c| c.saturating_sub(1));
+            s.grid.for_each_in(from, hi, |b| {
+                let b = b as usize;
+                if b != a && needs(&s.moving, a, b) && turn(&s.moving, a, b) {
+                    check(s, a, b);
+                }
+            });
+        }
+        (hits, closest)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> SweepParams {
+        SweepParams {
+            safe: 1.5,
+            threshold: 1.5 - 1e-4,
+            max_speed: 8.0,
+            step: 0.1,
+        }
+    }
+
+    fn line(t0: f64, a: DVec3, t1: f64, b: DVec3) -> Vec<Point> {
+        vec![(t0, a), (t1, b)]
+    }
+
+    #[test]
+    fn crossing_drones_make_one_contact_at_the_crossing() {
+        let paths = vec![
+            line(
+                0.0,
+                DVec3::new(-4.0, 0.0, 10.0),
+                1.0,
+                DVec3::new(4.0, 0.0, 10.0),
+            ),
+            line(
+                0.0,
+                DVec3::new(4.0, 0.2, 10.0),
+                1.0,
+                DVec3::new(-4.0, 0.2, 10.0),
+            ),
+        ];
+        let s = sweep(&paths, params());
+        assert_eq!(s.contacts.len(), 1, "{:?}", s.contacts);
+        let c = s.contacts[0];
+        assert_eq!((c.a, c.b), (0, 1));
+        assert!(
+            (c.t - 0.5).abs() < 1e-9 && (c.distance - 0.2).abs() < 1e-9,
+            "{c:?}"
+        );
+    }
+
+    #[test]
+    fn still_pairs_are_checked_once_and_moving_past_still_ones_is_caught() {
+        // d0 and d1 sit 1 m apart all show long; d2 flies through d3 which sits still.
+        let still = |x: f64| {
+            vec![
+                (0.0, DVec3::new(x, 0.0, 10.0)),
+                (5.0, DVec3::new(x, 0.0, 10.0)),
+            ]
+        };
+        let paths = vec![
+            still(0.0),
+            still(1.0),
+            line(
+                0.0,
+                DVec3::new(20.0, -4.0, 10.0),
+                5.0,
+                DVec3::new(20.0, 4.0, 10.0),
+            ),
+            still(20.3),
+        ];
+        let s = sweep(&paths, params());
+        assert_eq!(s.contacts.len(), 2, "{:?}", s.contacts);
+        assert_eq!((s.contacts[0].a, s.contacts[0].b), (0, 1));
+        assert_eq!((s.contacts[1].a, s.contacts[1].b), (2, 3));
+        assert!((s.contacts[1].t - 2.5).abs() < 1e-9);
+        assert!((s.contacts[1].distance - 0.3).abs() < 1e-9);
+        assert!((s.closest.unwrap().0 - 0.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_far_jump_is_a_big_box_and_still_checked() {
+        let paths = vec![
+            line(
+                0.0,
+                DVec3::new(0.0, 0.0, 10.0),
+                0.1,
+                DVec3::new(100.0, 0.0, 10.0),
+            ),
+            line(
+                0.0,
+                DVec3::new(50.0, 0.5, 10.0),
+                0.1,
+                DVec3::new(50.0, 0.5, 10.0),
+            ),
+        ];
+        let s = sweep(&paths, params());
+        assert_eq!(s.contacts.len(), 1);
+        assert!((s.contacts[0].distance - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn contacts_split_when_the_pair_parts_in_between() {
+        // d1 oscillates through d0 twice: two contacts.
+        let paths = vec![
+            line(
+                0.0,
+                DVec3::new(0.0, 0.0, 10.0),
+                4.0,
+                DVec3::new(0.0, 0.0, 10.0),
+            ),
+            vec![
+                (0.0, DVec3::new(-4.0, 0.0, 10.0)),
+                (1.0, DVec3::new(4.0, 0.0, 10.0)),
+                (2.0, DVec3::new(-4.0, 0.0, 10.0)),
+            ],
+        ];
+        let s = sweep(&paths, params());
+        assert_eq!(s.contacts.len(), 2, "{:?}", s.contacts);
+    }
+
+    #[test]
+    fn degenerate_inputs_do_not_panic() {
+        assert!(sweep(&[], params()).contacts.is_empty());
+        let one = vec![vec![(0.0, DVec3::ZERO)], vec![(0.0, DVec3::ZERO)]];
+        let bad = SweepParams {
+            safe: f64::NAN,
+            threshold: f64::NAN,
+            max_speed: f64::NAN,
+            step: f64::NAN,
+        };
+        assert!(sweep(&one, bad).contacts.is_empty());
+        assert_eq!(sweep(&one, params()).contacts.len(), 1);
+    }
+}
