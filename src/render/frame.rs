@@ -1,0 +1,922 @@
+//! The frame renderer both the window and the offscreen path draw through: pipelines, the
+//! intermediate targets and the passes of one frame.
+//!
+//! Passes, in order:
+//! 0. background (only when the camera or size changed) → a cached HDR texture: procedural sky,
+//!    stars, ground and horizon; each frame copies it into the HDR target (a memcpy);
+//! 1. drones → HDR (Rgba16Float, full resolution): one instanced draw, premultiplied alpha (LED
+//!    glow adds, dark bodies cover the sky);
+//! 2. trails (optional) → a half-resolution accumulation texture: fade by
+//!    `exp(-dt / trail_seconds)`, then the LEDs again, glow only;
+//! 3. bloom (optional): bright pass HDR → quarter resolution, blur (H, V), down to an eighth,
+//!    blur (H, V), merge both levels into one quarter-resolution texture;
+//! 4. composite → output: HDR plus bloom and trails, exposure, ACES tone mapping, sRGB;
+//! 5. overlay (when there is text): glyph quads over the output.
+
+use super::font::{self, GlyphInstance};
+use super::gpu::Gpu;
+use super::{RenderError, RenderOptions, Scene};
+use bytemuck::{Pod, Zeroable};
+
+/// Format of the HDR scene, trail and bloom targets.
+const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// The uniform block `Globals` of `shaders/common.wgsl`.
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Pod, Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    inv_view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    viewport: [f32; 4],
+    sprite: [f32; 4],
+    post: [f32; 4],
+    flags: [f32; 4],
+}
+
+/// One drone instance as the drone shader reads it: 16 bytes.
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Pod, Zeroable)]
+struct GpuDrone {
+    position: [f32; 3],
+    color: [u8; 4],
+}
+
+/// Which variant of a shader to build: constants prepended to the source, so the driver drops
+/// the dead side of each branch (CPU drivers execute both sides of a branch otherwise).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+struct Variant {
+    bloom: bool,
+    trails: bool,
+    srgb_by_hand: bool,
+}
+
+impl Variant {
+    fn index(self) -> usize {
+        usize::from(self.bloom) | usize::from(self.trails) << 1
+    }
+}
+
+/// A shader module's source: the variant's constants, the shared block, the pass's own file.
+fn shader(device: &wgpu::Device, label: &str, body: &str, v: Variant) -> wgpu::ShaderModule {
+    const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/common.wgsl"));
+    let source = format!(
+        "const BLOOM: bool = {};\nconst TRAILS: bool = {};\nconst SRGB_BY_HAND: bool = {};\n{COMMON}\n{body}",
+        v.bloom, v.trails, v.srgb_by_hand
+    );
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+/// One intermediate render target.
+struct Target {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    /// Bind group (group 1) to sample it as a bloom source.
+    source: wgpu::BindGroup,
+}
+
+/// All size-dependent targets.
+struct Targets {
+    width: u32,
+    height: u32,
+    background: Target,
+    hdr: Target,
+    trail: Target,
+    quarter: [Target; 2],
+    eighth: [Target; 2],
+    composite: wgpu::BindGroup,
+}
+
+/// Pipelines and buffers that do not depend on the image size.
+pub(crate) struct FrameRenderer {
+    output_format: wgpu::TextureFormat,
+    options: RenderOptions,
+    source_layout: wgpu::BindGroupLayout,
+    composite_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    globals: wgpu::Buffer,
+    globals_bg: wgpu::BindGroup,
+    trail_globals: wgpu::Buffer,
+    trail_globals_bg: wgpu::BindGroup,
+    drone_pipeline: wgpu::RenderPipeline,
+    decay_pipeline: wgpu::RenderPipeline,
+    bright_pipeline: wgpu::RenderPipeline,
+    down_pipeline: wgpu::RenderPipeline,
+    blur_h_pipeline: wgpu::RenderPipeline,
+    blur_v_pipeline: wgpu::RenderPipeline,
+    merge_pipeline: wgpu::RenderPipeline,
+    background_pipeline: wgpu::RenderPipeline,
+    /// Composite pipelines by [`Variant::index`], built when first needed.
+    composite_pipelines: [Option<wgpu::RenderPipeline>; 4],
+    composite_layout_pl: wgpu::PipelineLayout,
+    overlay_pipeline: wgpu::RenderPipeline,
+    drones: wgpu::Buffer,
+    glyphs: wgpu::Buffer,
+    targets: Targets,
+    staging: Vec<GpuDrone>,
+    glyph_staging: Vec<GlyphInstance>,
+    /// Seconds between frames, for the trails' fade.
+    frame_interval: f64,
+    /// The camera matrix the background texture was drawn for.
+    background_for: Option<[f32; 16]>,
+    /// The trail texture holds nothing yet (first frame, resize, or trails just turned on).
+    trails_fresh: bool,
+}
+
+fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        count: None,
+    }
+}
+
+/// Premultiplied-alpha "over".
+const OVER: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+/// `dst * src_alpha`: fades what is there by the shader's alpha.
+const FADE: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::Zero,
+        dst_factor: wgpu::BlendFactor::SrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::Zero,
+        dst_factor: wgpu::BlendFactor::SrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    module: &'a wgpu::ShaderModule,
+    vs: &'a str,
+    fs: &'a str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    topology: wgpu::PrimitiveTopology,
+    format: wgpu::TextureFormat,
+    blend: Option<wgpu::BlendState>,
+}
+
+fn pipeline(device: &wgpu::Device, spec: PipelineSpec<'_>) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some(spec.vs),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: spec.topology,
+            ..Default::default()
+        },
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some(spec.fs),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: spec.format,
+                blend: spec.blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+fn instance_buffer(device: &wgpu::Device, label: &str, bytes: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(256),
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+impl FrameRenderer {
+    /// Pipelines for drawing into `output_format`, and targets for `width`×`height` (both
+    /// already checked to be drawable).
+    pub(crate) fn new(
+        gpu: &Gpu,
+        output_format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+        options: RenderOptions,
+    ) -> FrameRenderer {
+        let device = &gpu.device;
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<Globals>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let source_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("source"),
+            entries: &[texture_entry(0), sampler_entry(1)],
+        });
+        let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("composite"),
+            entries: &[
+                texture_entry(0),
+                texture_entry(1),
+                texture_entry(2),
+                sampler_entry(3),
+            ],
+        });
+        let uniform = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size_of::<Globals>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let globals = uniform("globals");
+        let trail_globals = uniform("trail globals");
+        let globals_group = |buffer: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("globals"),
+                layout: &globals_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                }],
+            })
+        };
+        let globals_bg = globals_group(&globals);
+        let trail_globals_bg = globals_group(&trail_globals);
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("linear clamp"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+
+        let layout = |groups: &[Option<&wgpu::BindGroupLayout>]| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: None,
+                bind_group_layouts: groups,
+                immediate_size: 0,
+            })
+        };
+        let plain_layout = layout(&[Some(&globals_layout)]);
+        let source_pl = layout(&[Some(&globals_layout), Some(&source_layout)]);
+        let composite_pl = layout(&[Some(&globals_layout), Some(&composite_layout)]);
+        let merge_pl = layout(&[
+            Some(&globals_layout),
+            Some(&source_layout),
+            Some(&source_layout),
+        ]);
+
+        let base = Variant {
+            srgb_by_hand: !output_format.is_srgb(),
+            ..Variant::default()
+        };
+        let drones_sm = shader(
+            device,
+            "drones",
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/drones.wgsl")),
+            base,
+        );
+        let bloom_sm = shader(
+            device,
+            "bloom",
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/bloom.wgsl")),
+            base,
+        );
+        let sky_sm = shader(
+            device,
+            "sky",
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/sky.wgsl")),
+            base,
+        );
+        let overlay_sm = shader(
+            device,
+            "overlay",
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/overlay.wgsl")),
+            base,
+        );
+
+        let drone_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Unorm8x4];
+        let drone_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<GpuDrone>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &drone_attrs,
+        })];
+        let glyph_attrs = wgpu::vertex_attr_array![0 => Float32x4, 1 => Uint32x2, 2 => Unorm8x4];
+        let glyph_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<GlyphInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &glyph_attrs,
+        })];
+        let fullscreen = |label, layout, module, fs, format, blend| {
+            pipeline(
+                device,
+                PipelineSpec {
+                    label,
+                    layout,
+                    module,
+                    vs: "vs_fullscreen",
+                    fs,
+                    buffers: &[],
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    format,
+                    blend,
+                },
+            )
+        };
+        let drone_pipeline = pipeline(
+            device,
+            PipelineSpec {
+                label: "drones",
+                layout: &plain_layout,
+                module: &drones_sm,
+                vs: "vs_drone",
+                fs: "fs_drone",
+                buffers: &drone_buffers,
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                format: HDR_FORMAT,
+                blend: Some(OVER),
+            },
+        );
+        let overlay_pipeline = pipeline(
+            device,
+            PipelineSpec {
+                label: "overlay",
+                layout: &plain_layout,
+                module: &overlay_sm,
+                vs: "vs_glyph",
+                fs: "fs_glyph",
+                buffers: &glyph_buffers,
+                topology: wgpu::PrimitiveTopology::TriangleStrip,
+                format: output_format,
+                blend: Some(OVER),
+            },
+        );
+        let decay_pipeline = fullscreen(
+            "trail decay",
+            &plain_layout,
+            &drones_sm,
+            "fs_decay",
+            HDR_FORMAT,
+            Some(FADE),
+        );
+        let bright_pipeline = fullscreen(
+            "bloom bright",
+            &source_pl,
+            &bloom_sm,
+            "fs_bright",
+            HDR_FORMAT,
+            None,
+        );
+        let down_pipeline = fullscreen(
+            "bloom down",
+            &source_pl,
+            &bloom_sm,
+            "fs_down",
+            HDR_FORMAT,
+            None,
+        );
+        let blur_h_pipeline = fullscreen(
+            "bloom blur h",
+            &source_pl,
+            &bloom_sm,
+            "fs_blur_h",
+            HDR_FORMAT,
+            None,
+        );
+        let blur_v_pipeline = fullscreen(
+            "bloom blur v",
+            &source_pl,
+            &bloom_sm,
+            "fs_blur_v",
+            HDR_FORMAT,
+            None,
+        );
+        let merge_pipeline = fullscreen(
+            "bloom merge",
+            &merge_pl,
+            &bloom_sm,
+            "fs_merge",
+            HDR_FORMAT,
+            None,
+        );
+        let background_pipeline = fullscreen(
+            "background",
+            &plain_layout,
+            &sky_sm,
+            "fs_background",
+            HDR_FORMAT,
+            None,
+        );
+
+        let targets = Self::make_targets(
+            device,
+            &source_layout,
+            &composite_layout,
+            &sampler,
+            width,
+            height,
+        );
+        FrameRenderer {
+            output_format,
+            options,
+            source_layout,
+            composite_layout,
+            sampler,
+            globals,
+            globals_bg,
+            trail_globals,
+            trail_globals_bg,
+            drone_pipeline,
+            decay_pipeline,
+            bright_pipeline,
+            down_pipeline,
+            blur_h_pipeline,
+            blur_v_pipeline,
+            merge_pipeline,
+            background_pipeline,
+            composite_pipelines: [None, None, None, None],
+            composite_layout_pl: composite_pl,
+            overlay_pipeline,
+            drones: instance_buffer(device, "drones", 1024 * size_of::<GpuDrone>() as u64),
+            glyphs: instance_buffer(device, "glyphs", 512 * size_of::<GlyphInstance>() as u64),
+            targets,
+            staging: Vec::new(),
+            glyph_staging: Vec::new(),
+            frame_interval: 1.0 / 30.0,
+            background_for: None,
+            trails_fresh: true,
+        }
+    }
+
+    fn make_targets(
+        device: &wgpu::Device,
+        source_layout: &wgpu::BindGroupLayout,
+        composite_layout: &wgpu::BindGroupLayout,
+        sampler: &wgpu::Sampler,
+        width: u32,
+        height: u32,
+    ) -> Targets {
+        let target = |label: &str, div: u32, extra: wgpu::TextureUsages| {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: width.div_ceil(div).max(1),
+                    height: height.div_ceil(div).max(1),
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: HDR_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | extra,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let source = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: source_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(sampler),
+                    },
+                ],
+            });
+            Target {
+                texture,
+                view,
+                source,
+            }
+        };
+        let none = wgpu::TextureUsages::empty();
+        let background = target("background", 1, wgpu::TextureUsages::COPY_SRC);
+        let hdr = target("hdr", 1, wgpu::TextureUsages::COPY_DST);
+        let trail = target("trail", 2, none);
+        let quarter = [
+            target("bloom quarter a", 4, none),
+            target("bloom quarter b", 4, none),
+        ];
+        let eighth = [
+            target("bloom eighth a", 8, none),
+            target("bloom eighth b", 8, none),
+        ];
+        let views = [&hdr.view, &quarter[1].view, &trail.view];
+        let mut entries: Vec<wgpu::BindGroupEntry> = views
+            .iter()
+            .enumerate()
+            .map(|(i, v)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: wgpu::BindingResource::TextureView(v),
+            })
+            .collect();
+        entries.push(wgpu::BindGroupEntry {
+            binding: 3,
+            resource: wgpu::BindingResource::Sampler(sampler),
+        });
+        let composite = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("composite"),
+            layout: composite_layout,
+            entries: &entries,
+        });
+        Targets {
+            width,
+            height,
+            background,
+            hdr,
+            trail,
+            quarter,
+            eighth,
+            composite,
+        }
+    }
+
+    /// The options in use.
+    pub(crate) fn options(&self) -> RenderOptions {
+        self.options
+    }
+
+    /// Changes the options; turning trails on starts them empty.
+    pub(crate) fn set_options(&mut self, options: RenderOptions) {
+        if options.trails && !self.options.trails {
+            self.trails_fresh = true;
+        }
+        self.options = options;
+    }
+
+    /// Sets the seconds between frames, which the trails fade by.
+    pub(crate) fn set_frame_interval(&mut self, seconds: f64) {
+        if seconds.is_finite() && seconds > 0.0 {
+            self.frame_interval = seconds;
+        }
+    }
+
+    /// Forgets the trails (the next frame starts them empty).
+    pub(crate) fn reset_trails(&mut self) {
+        self.trails_fresh = true;
+    }
+
+    /// Resizes the intermediate targets (both sides already checked to be drawable).
+    pub(crate) fn resize(&mut self, device: &wgpu::Device, width: u32, height: u32) {
+        if (width, height) != (self.targets.width, self.targets.height) {
+            self.targets = Self::make_targets(
+                device,
+                &self.source_layout,
+                &self.composite_layout,
+                &self.sampler,
+                width,
+                height,
+            );
+            self.trails_fresh = true;
+            self.background_for = None;
+        }
+    }
+
+    fn globals(&self, scene: &Scene<'_>, width: u32, height: u32, trail_pass: bool) -> Globals {
+        let o = &self.options;
+        let aspect = width as f32 / height as f32;
+        let view_proj = scene.camera.view_proj(aspect);
+        let focal_px = (scene.camera.fov_y_for(aspect) * 0.5).tan().recip() * height as f32 * 0.5;
+        let srgb_by_hand = !self.output_format.is_srgb();
+        let decay = if o.trail_seconds > 0.0 {
+            (-(self.frame_interval / o.trail_seconds as f64)).exp() as f32
+        } else {
+            0.0
+        };
+        let bloom = if o.bloom { o.bloom_strength } else { 0.0 };
+        let trails = if o.trails { 0.55 } else { 0.0 };
+        Globals {
+            view_proj: view_proj.to_cols_array_2d(),
+            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+            eye: scene.camera.eye.extend(1.0).to_array(),
+            viewport: [
+                width as f32,
+                height as f32,
+                1.0 / width as f32,
+                1.0 / height as f32,
+            ],
+            sprite: [
+                o.sprite_radius.max(0.0),
+                o.min_sprite_px.max(0.0),
+                if o.show_dark { 1.0 } else { 0.0 },
+                focal_px,
+            ],
+            post: [o.exposure.max(0.0), bloom.max(0.0), 0.0, trails],
+            flags: [
+                if trail_pass { 1.0 } else { 0.0 },
+                if srgb_by_hand { 1.0 } else { 0.0 },
+                decay,
+                o.led_intensity.max(0.0) * if trail_pass { 0.35 } else { 1.0 },
+            ],
+        }
+    }
+
+    /// Encodes one frame of `scene` into `output` (a view of a texture in
+    /// the output format given to [`new`](Self::new), with the size of the targets).
+    pub(crate) fn encode(
+        &mut self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &wgpu::TextureView,
+        scene: &Scene<'_>,
+    ) -> Result<(), RenderError> {
+        scene.camera.validate()?;
+        let (width, height) = (self.targets.width, self.targets.height);
+        let (queue, device) = (&gpu.queue, &gpu.device);
+        queue.write_buffer(
+            &self.globals,
+            0,
+            bytemuck::bytes_of(&self.globals(scene, width, height, false)),
+        );
+        let trails = self.options.trails;
+        if trails {
+            let t = self.globals(
+                scene,
+                width.div_ceil(2).max(1),
+                height.div_ceil(2).max(1),
+                true,
+            );
+            queue.write_buffer(&self.trail_globals, 0, bytemuck::bytes_of(&t));
+        }
+
+        // The only per-drone CPU work: pack 16 bytes and upload them in one write.
+        self.staging.clear();
+        self.staging.extend(
+            scene
+                .drones
+                .iter()
+                .filter(|d| d.position.is_finite())
+                .map(|d| GpuDrone {
+                    position: d.position.to_array(),
+                    color: [d.color.0[0], d.color.0[1], d.color.0[2], 255],
+                }),
+        );
+        let drone_count = self.staging.len() as u32;
+        let drone_bytes: &[u8] = bytemuck::cast_slice(&self.staging);
+        if drone_bytes.len() as u64 > self.drones.size() {
+            self.drones = instance_buffer(
+                device,
+                "drones",
+                (drone_bytes.len() as u64).next_power_of_two(),
+            );
+        }
+        if drone_count > 0 {
+            queue.write_buffer(&self.drones, 0, drone_bytes);
+        }
+
+        font::layout(scene.overlay, width, height, &mut self.glyph_staging);
+        let glyph_count = self.glyph_staging.len() as u32;
+        let glyph_bytes: &[u8] = bytemuck::cast_slice(&self.glyph_staging);
+        if glyph_bytes.len() as u64 > self.glyphs.size() {
+            self.glyphs = instance_buffer(
+                device,
+                "glyphs",
+                (glyph_bytes.len() as u64).next_power_of_two(),
+            );
+        }
+        if glyph_count > 0 {
+            queue.write_buffer(&self.glyphs, 0, glyph_bytes);
+        }
+
+        let variant = Variant {
+            bloom: self.options.bloom,
+            trails,
+            srgb_by_hand: !self.output_format.is_srgb(),
+        };
+        if self.composite_pipelines[variant.index()].is_none() {
+            let module = shader(
+                device,
+                "composite",
+                include_str!(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/shaders/composite.wgsl"
+                )),
+                variant,
+            );
+            self.composite_pipelines[variant.index()] = Some(pipeline(
+                device,
+                PipelineSpec {
+                    label: "composite",
+                    layout: &self.composite_layout_pl,
+                    module: &module,
+                    vs: "vs_fullscreen",
+                    fs: "fs_composite",
+                    buffers: &[],
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    format: self.output_format,
+                    blend: None,
+                },
+            ));
+        }
+        let t = &self.targets;
+        let Some(composite) = &self.composite_pipelines[variant.index()] else {
+            unreachable!("built above")
+        };
+        // 0. The background, when the view changed; copied under the drones.
+        let view_key = scene
+            .camera
+            .view_proj(width as f32 / height as f32)
+            .to_cols_array();
+        if self.background_for != Some(view_key) {
+            let mut pass = begin(
+                encoder,
+                "background",
+                &t.background.view,
+                Some(wgpu::Color::BLACK),
+            );
+            pass.set_pipeline(&self.background_pipeline);
+            pass.set_bind_group(0, &self.globals_bg, &[]);
+            pass.draw(0..3, 0..1);
+            drop(pass);
+            self.background_for = Some(view_key);
+        }
+        encoder.copy_texture_to_texture(
+            t.background.texture.as_image_copy(),
+            t.hdr.texture.as_image_copy(),
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        // 1. Drones into the HDR target.
+        {
+            let mut pass = begin(encoder, "drones", &t.hdr.view, None);
+            if drone_count > 0 {
+                pass.set_pipeline(&self.drone_pipeline);
+                pass.set_bind_group(0, &self.globals_bg, &[]);
+                pass.set_vertex_buffer(0, self.drones.slice(..));
+                pass.draw(0..3, 0..drone_count);
+            }
+        }
+        // 2. Trails: fade what is there, add the LEDs.
+        if trails {
+            let fresh = self.trails_fresh;
+            let mut pass = begin(
+                encoder,
+                "trails",
+                &t.trail.view,
+                fresh.then_some(wgpu::Color::TRANSPARENT),
+            );
+            pass.set_bind_group(0, &self.trail_globals_bg, &[]);
+            if !fresh {
+                pass.set_pipeline(&self.decay_pipeline);
+                pass.draw(0..3, 0..1);
+            }
+            if drone_count > 0 {
+                pass.set_pipeline(&self.drone_pipeline);
+                pass.set_vertex_buffer(0, self.drones.slice(..));
+                pass.draw(0..3, 0..drone_count);
+            }
+            self.trails_fresh = false;
+        }
+        // 3. Bloom at a quarter and an eighth of the resolution.
+        if self.options.bloom {
+            let steps: [(&str, &wgpu::RenderPipeline, &Target, &Target); 6] = [
+                ("bloom bright", &self.bright_pipeline, &t.hdr, &t.quarter[0]),
+                (
+                    "bloom blur h",
+                    &self.blur_h_pipeline,
+                    &t.quarter[0],
+                    &t.quarter[1],
+                ),
+                (
+                    "bloom blur v",
+                    &self.blur_v_pipeline,
+                    &t.quarter[1],
+                    &t.quarter[0],
+                ),
+                (
+                    "bloom down",
+                    &self.down_pipeline,
+                    &t.quarter[0],
+                    &t.eighth[0],
+                ),
+                (
+                    "bloom blur h",
+                    &self.blur_h_pipeline,
+                    &t.eighth[0],
+                    &t.eighth[1],
+                ),
+                (
+                    "bloom blur v",
+                    &self.blur_v_pipeline,
+                    &t.eighth[1],
+                    &t.eighth[0],
+                ),
+            ];
+            for (label, pipeline, src, dst) in steps {
+                let mut pass = begin(encoder, label, &dst.view, Some(wgpu::Color::BLACK));
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &self.globals_bg, &[]);
+                pass.set_bind_group(1, &src.source, &[]);
+                pass.draw(0..3, 0..1);
+            }
+            let mut pass = begin(
+                encoder,
+                "bloom merge",
+                &t.quarter[1].view,
+                Some(wgpu::Color::BLACK),
+            );
+            pass.set_pipeline(&self.merge_pipeline);
+            pass.set_bind_group(0, &self.globals_bg, &[]);
+            pass.set_bind_group(1, &t.eighth[0].source, &[]);
+            pass.set_bind_group(2, &t.quarter[0].source, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        // 4. Composite and tone map; 5. overlay.
+        {
+            let mut pass = begin(encoder, "composite", output, Some(wgpu::Color::BLACK));
+            pass.set_pipeline(composite);
+            pass.set_bind_group(0, &self.globals_bg, &[]);
+            pass.set_bind_group(1, &t.composite, &[]);
+            pass.draw(0..3, 0..1);
+            if glyph_count > 0 {
+                pass.set_pipeline(&self.overlay_pipeline);
+                pass.set_vertex_buffer(0, self.glyphs.slice(..));
+                pass.draw(0..4, 0..glyph_count);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A render pass on one colour target, cleared to `clear` or loading what is there.
+fn begin<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    clear: Option<wgpu::Color>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: match clear {
+                    Some(c) => wgpu::LoadOp::Clear(c),
+                    None => wgpu::LoadOp::Load,
+                },
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+const _: () = assert!(size_of::<GpuDrone>() == 16);
+const _: () = assert!(size_of::<GlyphInstance>() == 28);
