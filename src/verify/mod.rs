@@ -26,7 +26,7 @@ mod separation;
 
 pub use breach::{Breach, BreachCounts, BreachKind, TrackingFault};
 
-use crate::model::{DroneId, Rgb, Show};
+use crate::model::{DroneId, Rgb, Show, TrackedPixel};
 use crate::motion::Limits;
 use breach::Sink;
 use geometry::{Cursors, Point, PointIndex, between, position_at};
@@ -82,6 +82,18 @@ pub struct TrackingSpec {
     pub start_pixel: u32,
     /// Index of the end pixel in the next frame.
     pub end_pixel: u32,
+}
+
+impl From<(usize, TrackedPixel)> for TrackingSpec {
+    /// A specification ω of the model's frame tree, flown from `show.frames[from_tick_index]`
+    /// (as the simulator's flight recorder lists them).
+    fn from((from_tick_index, w): (usize, TrackedPixel)) -> TrackingSpec {
+        TrackingSpec {
+            from_tick_index,
+            start_pixel: w.start,
+            end_pixel: w.end,
+        }
+    }
 }
 
 /// The verifier's findings.
@@ -354,7 +366,8 @@ pub fn verify(show: &Show, options: &VerifyOptions) -> Report {
         })
         .collect();
     let step = if step_ok { show.step } else { 0.1 };
-    // Consecutive frames per task, so that each drone's cursor only steps forward.
+    // Consecutive frames per task, so that each drone's cursor only steps forward; drones are
+    // sampled a block of frames at a time, so that each path is read sequentially.
     let chunk = valid_frames
         .len()
         .div_ceil(rayon::current_num_threads() * 8)
@@ -364,14 +377,25 @@ pub fn verify(show: &Show, options: &VerifyOptions) -> Report {
         .zip(indexes.par_chunks(chunk))
         .map(|(frames, indexes)| {
             let mut cursors = Cursors::new(drones.len());
-            frames
-                .iter()
-                .zip(indexes)
-                .map(|(&(fi, _), index)| {
-                    let max = options.max_reported;
-                    check_frame(show, fi, index, &drones, step, tol, &mut cursors, max)
-                })
-                .collect::<Vec<_>>()
+            let mut samples: Vec<Sampled> = (0..SAMPLE_BLOCK).map(|_| Sampled::default()).collect();
+            let mut out = Vec::with_capacity(frames.len());
+            for (block, block_indexes) in frames
+                .chunks(SAMPLE_BLOCK)
+                .zip(indexes.chunks(SAMPLE_BLOCK))
+            {
+                sample(&drones, block, step, tol, &mut cursors, &mut samples);
+                for ((&(fi, _), index), sampled) in block.iter().zip(block_indexes).zip(&samples) {
+                    out.push(check_frame(
+                        show,
+                        fi,
+                        index,
+                        sampled,
+                        tol,
+                        options.max_reported,
+                    ));
+                }
+            }
+            out
         })
         .flatten_iter()
         .collect();
@@ -575,15 +599,63 @@ struct FrameOut {
 
 const NONE: u32 = u32::MAX;
 
+/// Frames sampled at once (see [`sample`]).
+const SAMPLE_BLOCK: usize = 8;
+
+/// Every drone at one frame's time.
+#[derive(Default)]
+struct Sampled {
+    /// Position (NaN for a drone without waypoints).
+    pos: Vec<DVec3>,
+    /// LED colour.
+    color: Vec<Rgb>,
+    /// Fraction of `[t, t + step)` lit, for drones lit at `t` (0 for the others).
+    lit: Vec<f64>,
+}
+
+/// Samples every drone at each frame time of `block` into `out[j]`, drone by drone: each
+/// drone's path and lights are then read sequentially (cache misses dominated when thousands of
+/// paths were read at every frame).
+fn sample(
+    drones: &[Prepared],
+    block: &[(usize, f64)],
+    step: f64,
+    tol: Tol,
+    cursors: &mut Cursors,
+    out: &mut [Sampled],
+) {
+    for s in out.iter_mut() {
+        s.pos.clear();
+        s.color.clear();
+        s.lit.clear();
+    }
+    for (i, d) in drones.iter().enumerate() {
+        for (s, &(_, t)) in out.iter_mut().zip(block) {
+            if d.path.is_empty() {
+                s.pos.push(DVec3::NAN);
+                s.color.push(Rgb::BLACK);
+                s.lit.push(0.0);
+                continue;
+            }
+            s.pos.push(cursors.position(i, &d.path, t));
+            let color = lights::color_at(&d.lights, t, tol.time);
+            s.color.push(color);
+            s.lit.push(if color.is_dark() {
+                0.0
+            } else {
+                lights::lit_seconds(&d.lights, t, t + step) / step
+            });
+        }
+    }
+}
+
 /// Definition 1 at one frame's time, stray lights, and visibility of the rendered pixels.
 fn check_frame(
     show: &Show,
     fi: usize,
     index: &PointIndex,
-    drones: &[Prepared],
-    step: f64,
+    sampled: &Sampled,
     tol: Tol,
-    cursors: &mut Cursors,
     max: usize,
 ) -> FrameOut {
     let frame = &show.frames[fi];
@@ -593,12 +665,9 @@ fn check_frame(
     let mut count = vec![0u32; m];
     let mut first = vec![NONE; m];
     let mut second = vec![NONE; m];
-    let mut at_pixel = vec![0u64; drones.len().div_ceil(64)];
-    for (i, d) in drones.iter().enumerate() {
-        if d.path.is_empty() {
-            continue;
-        }
-        let q = cursors.position(i, &d.path, t);
+    let n = sampled.pos.len();
+    let mut at_pixel = vec![0u64; n.div_ceil(64)];
+    for (i, &q) in sampled.pos.iter().enumerate() {
         let mut at_any = false;
         index.for_each_within(q, tol.pos, |j, _| {
             let j = j as usize;
@@ -613,7 +682,7 @@ fn check_frame(
         if at_any {
             at_pixel[i / 64] |= 1 << (i % 64);
         } else {
-            let color = lights::color_at(&d.lights, t, tol.time);
+            let color = sampled.color[i];
             if !color.is_dark() {
                 sink.push(Breach::StrayLight {
                     frame_index: fi,
@@ -626,7 +695,7 @@ fn check_frame(
             }
         }
     }
-    let mut used = vec![false; drones.len()];
+    let mut used = vec![false; n];
     let mut drone_at = vec![NONE; m];
     let (mut checked, mut rendered, mut visible) = (0, 0, 0.0);
     for (j, p) in frame.pixels.iter().enumerate() {
@@ -650,7 +719,7 @@ fn check_frame(
                 let d = first[j] as usize;
                 used[d] = true;
                 drone_at[j] = d as u32;
-                let shown: Rgb = lights::color_at(&drones[d].lights, t, tol.time);
+                let shown: Rgb = sampled.color[d];
                 if shown != color {
                     sink.push(Breach::WrongColor {
                         frame_index: fi,
@@ -664,7 +733,7 @@ fn check_frame(
                     });
                 } else {
                     rendered += 1;
-                    visible += lights::lit_seconds(&drones[d].lights, t, t + step) / step;
+                    visible += sampled.lit[d];
                 }
             }
             _ => sink.push(Breach::CrowdedPixel {

@@ -17,6 +17,8 @@ use rayon::prelude::*;
 
 /// Most windows one sweep uses (longer shows get longer windows; results stay exact).
 const MAX_WINDOWS: usize = 1 << 20;
+/// Most windows × drones one sweep uses.
+const MAX_DRONE_WINDOWS: usize = 200_000_000;
 
 /// One continuous contact of two drones below the threshold.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -55,10 +57,20 @@ struct Hit {
     ends_in: bool,
 }
 
+/// The paths of all drones clipped to one window: drone `slot`'s points are
+/// `pts[offs[slot]..offs[slot + 1]]`.
 #[derive(Default)]
-struct Scratch {
+struct SubPaths {
     pts: Vec<Point>,
     offs: Vec<usize>,
+}
+
+/// Windows read from the paths at once, drone by drone: each drone's path is then read
+/// sequentially, and each window's clipped paths lie together (cache misses dominated before).
+const BLOCK: usize = 8;
+
+#[derive(Default)]
+struct Scratch {
     lo: Vec<DVec3>,
     hi: Vec<DVec3>,
     moving: Vec<bool>,
@@ -113,8 +125,11 @@ pub(crate) fn sweep(paths: &[Vec<Point>], params: SweepParams) -> Sweep {
     if speed_known && safe > 0.0 {
         window = window.min(safe / params.max_speed);
     }
+    // Windows × drones is the sweep's fixed cost; past a few hundred million, longer windows
+    // (still exact, with a coarser broad phase) are cheaper.
+    let most = MAX_WINDOWS.min((MAX_DRONE_WINDOWS / live.len()).max(1));
     let n_windows = if span > 0.0 && window.is_finite() {
-        ((span / window).ceil() as usize).clamp(1, MAX_WINDOWS)
+        ((span / window).ceil() as usize).clamp(1, most)
     } else {
         1
     };
@@ -147,9 +162,18 @@ pub(crate) fn sweep(paths: &[Vec<Point>], params: SweepParams) -> Sweep {
         .map(|k0| {
             let mut scratch = Scratch::default();
             let mut cursors = Cursors::new(live.len());
-            (k0..(k0 + chunk).min(n_windows))
-                .map(|k| ctx.window(&mut scratch, &mut cursors, k, bound(k), bound(k + 1)))
-                .collect::<Vec<_>>()
+            let mut subs: Vec<SubPaths> = (0..BLOCK).map(|_| SubPaths::default()).collect();
+            let k1 = (k0 + chunk).min(n_windows);
+            let mut out = Vec::with_capacity(k1 - k0);
+            for b0 in (k0..k1).step_by(BLOCK) {
+                let b1 = (b0 + BLOCK).min(k1);
+                let bounds: Vec<(f64, f64)> = (b0..b1).map(|k| (bound(k), bound(k + 1))).collect();
+                ctx.clip(&mut cursors, &mut subs, &bounds);
+                for (j, k) in (b0..b1).enumerate() {
+                    out.push(ctx.window(&mut scratch, &subs[j], k));
+                }
+            }
+            out
         })
         .flatten_iter()
         .collect();
@@ -207,48 +231,55 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn window(
-        &self,
-        s: &mut Scratch,
-        cursors: &mut Cursors,
-        k: usize,
-        w0: f64,
-        w1: f64,
-    ) -> (Vec<Hit>, Option<Closest>) {
+    /// Clips every drone's path to each window `bounds[j]`, into `subs[j]`.
+    fn clip(&self, cursors: &mut Cursors, subs: &mut [SubPaths], bounds: &[(f64, f64)]) {
+        for sub in subs.iter_mut() {
+            sub.pts.clear();
+            sub.offs.clear();
+        }
+        for (slot, &d) in self.live.iter().enumerate() {
+            let path = &self.paths[d as usize];
+            for (sub, &(w0, w1)) in subs.iter_mut().zip(bounds) {
+                sub.offs.push(sub.pts.len());
+                let i0 = cursors.seek(slot, path, w0);
+                sub.pts.push((w0, position_from(path, i0, w0)));
+                if w1 > w0 {
+                    let mut i = if path[i0].0 <= w0 { i0 + 1 } else { i0 };
+                    while i < path.len() && path[i].0 < w1 {
+                        sub.pts.push(path[i]);
+                        i += 1;
+                    }
+                    let i1 = cursors.seek(slot, path, w1);
+                    sub.pts.push((w1, position_from(path, i1, w1)));
+                }
+            }
+        }
+        for sub in subs.iter_mut().take(bounds.len()) {
+            sub.offs.push(sub.pts.len());
+        }
+    }
+
+    /// Checks window `k`, whose clipped paths are `sub`.
+    fn window(&self, s: &mut Scratch, sub: &SubPaths, k: usize) -> (Vec<Hit>, Option<Closest>) {
         let n = self.live.len();
-        s.pts.clear();
-        s.offs.clear();
         s.lo.clear();
         s.hi.clear();
         s.moving.clear();
         s.big.clear();
         s.items.clear();
         s.bigs.clear();
-        for (slot, &d) in self.live.iter().enumerate() {
-            let path = &self.paths[d as usize];
-            let first = s.pts.len();
-            s.offs.push(first);
-            let i0 = cursors.seek(slot, path, w0);
-            let p0 = position_from(path, i0, w0);
-            s.pts.push((w0, p0));
-            if w1 > w0 {
-                let mut i = if path[i0].0 <= w0 { i0 + 1 } else { i0 };
-                while i < path.len() && path[i].0 < w1 {
-                    s.pts.push(path[i]);
-                    i += 1;
-                }
-                let i1 = cursors.seek(slot, path, w1);
-                s.pts.push((w1, position_from(path, i1, w1)));
-            }
+        for slot in 0..n {
+            let pts = &sub.pts[sub.offs[slot]..sub.offs[slot + 1]];
+            let p0 = pts[0].1;
             let (mut lo, mut hi, mut moving) = (p0, p0, false);
-            for &(_, p) in &s.pts[first + 1..] {
+            for &(_, p) in &pts[1..] {
                 lo = lo.min(p);
                 hi = hi.max(p);
                 moving |= p != p0;
             }
             let lo = lo - DVec3::splat(self.margin);
             let hi = hi + DVec3::splat(self.margin);
-            let slot = s.lo.len() as u32;
+            let slot = slot as u32;
             let big = (hi - lo).max_element() > self.cell;
             s.lo.push(lo);
             s.hi.push(hi);
@@ -260,7 +291,6 @@ impl Ctx<'_> {
                 s.items.push((cell_of(lo, self.cell), slot));
             }
         }
-        s.offs.push(s.pts.len());
         s.grid.rebuild(&s.items);
 
         let first_window = k == 0;
@@ -276,8 +306,8 @@ impl Ctx<'_> {
             if la.cmpgt(hb).any() || lb.cmpgt(ha).any() {
                 return;
             }
-            let pa = &s.pts[s.offs[a]..s.offs[a + 1]];
-            let pb = &s.pts[s.offs[b]..s.offs[b + 1]];
+            let pa = &sub.pts[sub.offs[a]..sub.offs[a + 1]];
+            let pb = &sub.pts[sub.offs[b]..sub.offs[b + 1]];
             let ap = closest_approach(pa, pb);
             let (da, db) = (self.live[a], self.live[b]);
             let (da, db) = (da.min(db), da.max(db));
@@ -433,6 +463,33 @@ mod tests {
         ];
         let s = sweep(&paths, params());
         assert_eq!(s.contacts.len(), 2, "{:?}", s.contacts);
+    }
+
+    #[test]
+    fn a_tiny_step_still_finds_the_crossing() {
+        let paths = vec![
+            line(
+                0.0,
+                DVec3::new(-4.0, 0.0, 10.0),
+                100.0,
+                DVec3::new(4.0, 0.0, 10.0),
+            ),
+            line(
+                0.0,
+                DVec3::new(4.0, 0.2, 10.0),
+                100.0,
+                DVec3::new(-4.0, 0.2, 10.0),
+            ),
+        ];
+        let s = sweep(
+            &paths,
+            SweepParams {
+                step: 1e-9,
+                ..params()
+            },
+        );
+        assert_eq!(s.contacts.len(), 1);
+        assert!((s.contacts[0].t - 50.0).abs() < 1e-6);
     }
 
     #[test]

@@ -704,7 +704,7 @@ fn big_show(n: usize, ticks: usize) -> Show {
 #[test]
 #[ignore = "timing; run in release with --ignored --nocapture"]
 fn time_verify_big_shows() {
-    for &(n, ticks) in &[(1000, 300), (4000, 600)] {
+    for &(n, ticks) in &[(1000, 300), (4000, 600), (16000, 600)] {
         let show = big_show(n, ticks);
         let t = std::time::Instant::now();
         let r = check(&show);
