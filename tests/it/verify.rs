@@ -547,6 +547,99 @@ proptest! {
     }
 }
 
+// ---- Plans the engine flies -------------------------------------------------------------------
+
+/// A chain of frames: a 12-pixel red sprite tracked rightwards at 5 m/s, and from tick 20 six
+/// green "bullets" hopping to random rows each tick; planned by SPICOMP, flown by the recorder.
+fn engine_show(seed: u64, ticks: u64) -> (Show, Vec<TrackingSpec>) {
+    use rand::{Rng, SeedableRng};
+    use swarmcade::model::{Frame, FrameTree, TrackedPixel};
+    use swarmcade::planner::{ParkingVolume, PlannerParams, Spicomp, initial_formation};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let limits = Limits::default();
+    let mut frame = |k: u64| {
+        let mut p: Vec<Pixel> = (0..12)
+            .map(|j| {
+                let at = Vec3::new(
+                    0.5 * k as f32 + 2.2 * (j % 4) as f32,
+                    0.0,
+                    10.0 + 2.2 * (j / 4) as f32,
+                );
+                Pixel::new(at, RED)
+            })
+            .collect();
+        for j in 0..if k < 20 { 0 } else { 6 } {
+            let z = 10.0 + 2.5 * rng.random_range(0..6) as f32;
+            p.push(Pixel::new(Vec3::new(60.0 + 2.5 * j as f32, 0.0, z), GREEN));
+        }
+        Frame::new(p, limits.safe_distance).unwrap()
+    };
+    let root = frame(0);
+    let mut tree = FrameTree::new(root.clone(), 0, 0.1);
+    let mut at = tree.root();
+    let carried: Vec<TrackedPixel> = (0..12).map(|j| TrackedPixel { start: j, end: j }).collect();
+    for k in 1..=ticks {
+        at = tree.add_child(at, frame(k), carried.clone()).unwrap();
+    }
+    let parking = ParkingVolume {
+        min: Vec3::new(50.0, 3.0, 6.0),
+        max: Vec3::new(80.0, 9.0, 26.0),
+    };
+    let s0 = initial_formation(&root, 100, &limits, parking, 2.2, seed).unwrap();
+    let params = PlannerParams {
+        seed,
+        ..PlannerParams::default()
+    };
+    let hold = 0.1 * params.hold_fraction as f64;
+    let mut planner = Spicomp::new(&tree, s0, limits, params);
+    planner.plan(&tree).unwrap();
+    let branch = tree.branches().remove(0);
+    let show =
+        swarmcade::sim::branch_show(&tree, planner.contingency_plan(), &branch, limits, hold)
+            .unwrap();
+    let specs = (0..ticks as usize)
+        .flat_map(|k| {
+            (0..12).map(move |j| TrackingSpec::from((k, TrackedPixel { start: j, end: j })))
+        })
+        .collect();
+    (show, specs)
+}
+
+#[test]
+fn shows_the_engine_flies_pass_also_through_a_file() {
+    for seed in 1..=3 {
+        let (show, tracking) = engine_show(seed, 80);
+        let r = verify(
+            &show,
+            &VerifyOptions {
+                tracking,
+                ..VerifyOptions::default()
+            },
+        );
+        assert!(
+            r.is_clean(),
+            "seed {seed}: {}\n{}",
+            r.verdict_line(),
+            lines(&r)
+        );
+        assert_eq!(r.pixels_checked, 12 * 81 + 6 * 61);
+        assert!(
+            r.mean_visible_fraction > 0.85,
+            "{}",
+            r.mean_visible_fraction
+        );
+        let back = swarmcade::export::show_from_json(&swarmcade::export::show_to_json(&show), "x")
+            .unwrap();
+        let r = check(&back);
+        assert!(
+            r.is_clean(),
+            "seed {seed} from file: {}\n{}",
+            r.verdict_line(),
+            lines(&r)
+        );
+    }
+}
+
 // ---- `swarmcade check` end to end --------------------------------------------------------------
 
 fn temp_file(name: &str) -> PathBuf {
