@@ -1,6 +1,8 @@
 //! The `swarmcade` command line: plan, fly, check, render and export drone-swarm games.
 
 mod cli;
+#[path = "../games/mod.rs"]
+mod games;
 
 use clap::Parser;
 
@@ -12,7 +14,11 @@ fn main() -> std::process::ExitCode {
             // One line: the error and its causes, never a panic trace.
             let mut message = format!("error: {e}");
             for cause in e.chain().skip(1) {
-                message.push_str(&format!(": {cause}"));
+                let cause = cause.to_string();
+                // Some errors already quote their source; say each thing once.
+                if !message.contains(&cause) {
+                    message.push_str(&format!(": {cause}"));
+                }
             }
             eprintln!("{message}");
             std::process::ExitCode::from(2)

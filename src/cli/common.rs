@@ -1,1 +1,151 @@
-//! Options several commands share, spelled the same everywhere.
+//! Options several commands share, spelled the same everywhere, and the helpers behind them.
+
+use anyhow::{Context, bail};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+use swarmcade::controller::{Driver, Engine, EngineConfig, InputScript, probe_max_pixels};
+use swarmcade::game::Game;
+use swarmcade::motion::Limits;
+
+/// How many drones: a count, or a ratio to the most pixels in a frame.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SwarmArgs {
+    /// Number of drones (default: the game's own).
+    #[arg(long, conflicts_with = "ratio")]
+    pub drones: Option<usize>,
+    /// Drones per the most pixels in a frame (the paper's γ), instead of --drones.
+    #[arg(long)]
+    pub ratio: Option<f64>,
+    /// Seed: the same seed and inputs give the same show.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Who plays.
+#[derive(clap::Args, Debug, Clone)]
+pub struct InputArgs {
+    /// A script of `TICK OPTION` lines (`#` comments).
+    #[arg(long, conflicts_with = "autoplay")]
+    pub inputs: Option<PathBuf>,
+    /// Let the game's bot play, with this seed.
+    #[arg(long)]
+    pub autoplay: Option<u64>,
+}
+
+/// Engine tuning.
+#[derive(clap::Args, Debug, Clone)]
+pub struct EngineArgs {
+    /// Frame buffer depth in ticks.
+    #[arg(long, default_value_t = swarmcade::controller::DEFAULT_BUFFER_DEPTH)]
+    pub buffer: u32,
+    /// Largest frame tree accepted.
+    #[arg(long, default_value_t = 4000)]
+    pub tree_limit: usize,
+    /// Planner trials per frame before backtracking (Trial_max).
+    #[arg(long, default_value_t = 20)]
+    pub trial_max: u32,
+    /// Turn SPICOMP's backward search (RelocateHidden) off.
+    #[arg(long)]
+    pub no_backward: bool,
+    /// Replan time budget per tick, milliseconds.
+    #[arg(long, default_value_t = 100.0)]
+    pub budget_ms: f64,
+}
+
+impl InputArgs {
+    /// The driver these options ask for, checked against the game's options.
+    pub fn driver(&self, game: &dyn Game) -> anyhow::Result<Driver> {
+        if let Some(path) = &self.inputs {
+            let script = InputScript::read(path)?;
+            let mut world = swarmcade::game::World::new(1, 1, 0);
+            let (c, r) = game.canvas_size();
+            world = swarmcade::game::World::new(c, r, world.random_u64());
+            game.init(&mut world);
+            let mut valid: Vec<&str> = Vec::new();
+            for t in 0..64 {
+                if let Some(d) = game.decision(&world) {
+                    for o in d.options {
+                        if !valid.contains(&o) {
+                            valid.push(o);
+                        }
+                    }
+                }
+                swarmcade::game::step_world(game, &mut world, None);
+                let _ = t;
+            }
+            if !valid.is_empty() {
+                script.check_options(&valid, &path.display().to_string())?;
+            }
+            Ok(Driver::Script(script))
+        } else if let Some(seed) = self.autoplay {
+            Ok(Driver::Autoplay(seed))
+        } else {
+            Ok(Driver::Idle)
+        }
+    }
+}
+
+/// Finds a game by name, with the list of names when there is none.
+pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
+    match crate::games::by_name(name) {
+        Some(g) => Ok(g),
+        None => {
+            let names: Vec<&str> = crate::games::all().iter().map(|g| g.name()).collect();
+            bail!("no game called `{name}` (games: {})", names.join(", "))
+        }
+    }
+}
+
+/// Builds the engine for a game from the shared options.
+pub fn build_engine(
+    game: Arc<dyn Game>,
+    swarm: &SwarmArgs,
+    engine: &EngineArgs,
+    ticks: u64,
+) -> anyhow::Result<Engine> {
+    let limits = Limits::default();
+    let drones = match (swarm.drones, swarm.ratio) {
+        (Some(n), _) => n,
+        (None, Some(ratio)) => {
+            if !(ratio.is_finite() && ratio >= 1.0) {
+                bail!(
+                    "--ratio {ratio}: γ must be at least 1 (one drone per pixel), e.g. --ratio 1.5"
+                );
+            }
+            let pixels = probe_max_pixels(
+                game.as_ref(),
+                swarm.seed,
+                ticks + engine.buffer as u64,
+                &limits,
+            )?;
+            (pixels as f64 * ratio).ceil() as usize
+        }
+        (None, None) => game.default_drones(),
+    };
+    if engine.buffer == 0 {
+        bail!("--buffer 0: the frame buffer needs at least 1 tick (try --buffer 12)");
+    }
+    let mut config = EngineConfig {
+        drones,
+        buffer_depth: engine.buffer,
+        seed: swarm.seed,
+        tree_limit: engine.tree_limit,
+        tick_budget: Duration::from_secs_f64(engine.budget_ms.max(0.0) / 1e3),
+        ..EngineConfig::default()
+    };
+    config.planner.trial_max = engine.trial_max.max(1);
+    config.planner.backward_search = !engine.no_backward;
+    Engine::new(game, config).context("cannot start the game")
+}
+
+/// Median, 99th percentile and maximum of a list of figures.
+pub fn percentiles(values: &[f64]) -> (f64, f64, f64) {
+    if values.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99), v[v.len() - 1])
+}

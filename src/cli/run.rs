@@ -1,12 +1,110 @@
-//! `swarmcade run`.
+//! `swarmcade run`: play a game headless and report planning figures and the verdict.
 
+use super::common::{EngineArgs, InputArgs, SwarmArgs, build_engine, find_game, percentiles};
+use std::path::PathBuf;
 use std::process::ExitCode;
+use swarmcade::controller::run_headless;
+use swarmcade::export::write_show;
 
 /// Options of `swarmcade run`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// The game (see `swarmcade games`).
+    pub game: String,
+    #[command(flatten)]
+    swarm: SwarmArgs,
+    /// Ticks to play (0.1 s each).
+    #[arg(long, default_value_t = 600)]
+    ticks: u64,
+    #[command(flatten)]
+    input: InputArgs,
+    #[command(flatten)]
+    engine: EngineArgs,
+    /// Write the flown show to this show file.
+    #[arg(long)]
+    export: Option<PathBuf>,
+    /// Print every tick whose replan failed, and why.
+    #[arg(long, short)]
+    verbose: bool,
+}
 
 /// Runs `swarmcade run`.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`swarmcade run` is not built yet")
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let game = find_game(&args.game)?;
+    let mut driver = args.input.driver(game.as_ref())?;
+    let mut engine = build_engine(game.clone(), &args.swarm, &args.engine, args.ticks)?;
+    let drones = engine.planner().drone_count();
+    println!(
+        "{}: {} drones, buffer {} ticks, {} ticks",
+        game.name(),
+        drones,
+        args.engine.buffer,
+        args.ticks
+    );
+    let verbose = args.verbose;
+    run_headless(&mut engine, &mut driver, args.ticks, |_, tick| {
+        if verbose && (tick.missed || tick.paused) {
+            println!(
+                "tick {}: {:.1} ms{}{}",
+                tick.tick,
+                tick.planning.as_secs_f64() * 1e3,
+                if tick.paused {
+                    ", held (buffer dry)"
+                } else {
+                    ""
+                },
+                tick.error
+                    .as_deref()
+                    .map(|e| format!(", {e}"))
+                    .unwrap_or_default()
+            );
+        }
+    });
+    if let Some(why) = &engine.stats().last_refusal {
+        println!("last step refused by the verifier: {why}");
+    }
+    let report = engine.verify_flight();
+    let stats = engine.stats();
+    let (median, p99, max) = percentiles(&stats.planning_ms);
+    let hidden: Vec<f64> = stats.hidden_drones.iter().map(|&h| h as f64).collect();
+    let (hidden_median, _, _) = percentiles(&hidden);
+    let (lat_median, _, lat_max) = percentiles(&stats.latencies);
+    println!(
+        "max pixels in a frame: {} (γ = {:.2})",
+        stats.max_pixels,
+        drones as f64 / stats.max_pixels.max(1) as f64
+    );
+    println!(
+        "planning per tick: median {median:.2} ms, p99 {p99:.2} ms, max {max:.2} ms; misses {}, paused ticks {}, refused steps {}",
+        stats.misses, stats.pauses, stats.rejected_steps
+    );
+    println!(
+        "frame tree: up to {} frames; hidden drones: median {hidden_median:.0}",
+        stats.max_tree_frames
+    );
+    println!(
+        "input latency: {} presses, median {:.2} s, max {:.2} s ({} presses found no open decision)",
+        stats.latencies.len(),
+        lat_median,
+        lat_max,
+        stats.dropped_presses
+    );
+    println!(
+        "visible fraction of a tick per pixel: {:.2}",
+        report.mean_visible_fraction
+    );
+    if let Some(path) = &args.export {
+        let (show, _) = engine.finished_show();
+        write_show(&show, path)?;
+        println!("wrote {}", path.display());
+    }
+    for breach in report.breaches.iter().take(20) {
+        println!("  {breach}");
+    }
+    println!("{}", report.verdict_line());
+    Ok(if report.is_clean() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

@@ -1,1 +1,822 @@
-//! TODO
+//! The frame controller (the paper's Algorithm 1) and the game controller that feeds it.
+//!
+//! [`Engine`] owns a game, the frame buffer (a [`FrameTree`] of rasterised worlds, `H` ticks
+//! deep), the plan buffer (a [`Spicomp`] planner and its contingency plan) and the flight so
+//! far. Each [`Engine::tick`]: apply the player's decisions (pruning the subtrees they rule
+//! out), verify and execute the step from the root to its chosen child, advance the root,
+//! extend every leaf by one tick (branching at decision frames), and replan within the tick
+//! budget. A failed or late replan never stops the show: the plan in hand covers every frame
+//! already buffered, and the next tick tries again. If the buffer runs dry the swarm holds its
+//! formation (the game pauses) until planning catches up. A step the verifier does not accept
+//! is never flown.
+
+mod script;
+
+pub use script::{Driver, InputScript, ScriptError, run_headless};
+
+use crate::game::{CanvasConfig, Game, SkyCanvas, World, step_world};
+use crate::model::{DecisionVariable, Frame, FrameError, FrameId, FramePlan, FrameTree, Show};
+use crate::motion::Limits;
+use crate::planner::{ParkingVolume, PlanError, PlannerParams, Spicomp, initial_formation};
+use crate::sim::FlightRecorder;
+use crate::verify::{VerifyOptions, verify};
+use rustc_hash::FxHashMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+type PixelKey = (u32, u32, bool);
+
+/// How an engine is set up.
+#[derive(Clone, Debug)]
+pub struct EngineConfig {
+    /// Number of drones.
+    pub drones: usize,
+    /// Frame buffer depth `H` in ticks.
+    pub buffer_depth: u32,
+    /// Seed for the game world, the hidden drones' start and the planner.
+    pub seed: u64,
+    /// Seconds per tick, `T_step`.
+    pub step: f64,
+    /// Physical limits.
+    pub limits: Limits,
+    /// The sky canvas; `None` for [`CanvasConfig::for_limits`].
+    pub canvas: Option<CanvasConfig>,
+    /// Planner parameters (its seed is derived from `seed`; its time budget from
+    /// `tick_budget`).
+    pub planner: PlannerParams,
+    /// Wall-clock time the replan may take each tick.
+    pub tick_budget: Duration,
+    /// Largest frame tree the engine accepts.
+    pub tree_limit: usize,
+    /// Verify every step with the independent verifier before flying it.
+    pub verify_steps: bool,
+    /// Ticks the opening frame is held before the game starts, while hidden drones take their
+    /// places (they start at random safe places).
+    pub lead_in_ticks: u64,
+}
+
+impl Default for EngineConfig {
+    fn default() -> EngineConfig {
+        EngineConfig {
+            drones: 1000,
+            buffer_depth: DEFAULT_BUFFER_DEPTH,
+            seed: 0,
+            step: 0.1,
+            limits: Limits::default(),
+            canvas: None,
+            planner: PlannerParams::default(),
+            tick_budget: Duration::from_millis(100),
+            tree_limit: 4000,
+            verify_steps: true,
+            lead_in_ticks: 10,
+        }
+    }
+}
+
+/// Default frame buffer depth in ticks (1.2 s at 0.1 s ticks): deep enough that hidden drones
+/// can cross a typical display region before the frame that needs them, shallow enough that
+/// trees of binary decisions every 3–4 ticks stay in the hundreds of frames.
+pub const DEFAULT_BUFFER_DEPTH: u32 = 12;
+
+/// Why an engine could not start or go on.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum EngineError {
+    /// The game produced an invalid frame.
+    #[error("the game's frame at tick {tick} is invalid")]
+    Frame {
+        /// Tick of the frame.
+        tick: u64,
+        /// What is wrong with it.
+        source: FrameError,
+    },
+    /// The canvas spacing is under the safe distance.
+    #[error(
+        "canvas spacing {spacing:.2} m is under the safe distance {safe:.2} m; use at least {safe:.2} m (√2 × safe distance = {capt:.2} m is the default)"
+    )]
+    SpacingTooSmall {
+        /// The spacing given.
+        spacing: f32,
+        /// The safe distance.
+        safe: f32,
+        /// The recommended spacing.
+        capt: f32,
+    },
+    /// Fewer drones than the game shows pixels.
+    #[error(
+        "{drones} drones cannot show this game: its frames need up to {pixels} pixels (use --drones {suggested} or more)"
+    )]
+    TooFewDrones {
+        /// Drones given.
+        drones: usize,
+        /// Most pixels in a buffered frame.
+        pixels: usize,
+        /// A workable count (1.5 × pixels).
+        suggested: usize,
+    },
+    /// The frame tree would exceed the configured limit.
+    #[error(
+        "the frame tree for a {depth}-tick buffer has {frames} frames, over the limit of {limit}; use a smaller buffer (--buffer {suggested_depth}) or raise the limit"
+    )]
+    TreeTooLarge {
+        /// Frames it would have.
+        frames: usize,
+        /// The limit.
+        limit: usize,
+        /// The buffer depth asked for.
+        depth: u32,
+        /// A buffer depth that fits.
+        suggested_depth: u32,
+    },
+    /// The speed limit cannot follow one of the game's tracked sprites.
+    #[error(
+        "a tracked sprite moves {distance:.2} m per tick but drones fly at most {reach:.2} m per tick; raise the speed limit to {needed:.1} m/s or slow the sprite"
+    )]
+    TooSlowForSprites {
+        /// Metres per tick the sprite moves.
+        distance: f32,
+        /// Metres per tick a drone flies.
+        reach: f32,
+        /// Speed needed, m/s.
+        needed: f32,
+    },
+    /// The first plan could not be made.
+    #[error("no plan for the opening frames")]
+    InitialPlan(#[source] PlanError),
+    /// The initial formation could not be made.
+    #[error("no initial formation")]
+    Formation(#[source] PlanError),
+}
+
+/// The most pixels the game shows in a frame over `ticks` ticks, estimated by simulating the
+/// world alone (no planning), taking the last (usually the busiest) option at every decision.
+/// Used to size the swarm from a ratio γ = drones / max pixels.
+pub fn probe_max_pixels(
+    game: &dyn Game,
+    seed: u64,
+    ticks: u64,
+    limits: &Limits,
+) -> Result<usize, EngineError> {
+    let (columns, rows) = game.canvas_size();
+    let canvas = SkyCanvas::new(columns, rows, CanvasConfig::for_limits(limits), limits);
+    let mut world = World::new(columns, rows, seed);
+    game.init(&mut world);
+    let mut max = 0;
+    for tick in 0..=ticks {
+        let (frame, _) = canvas
+            .rasterize(&world)
+            .map_err(|source| EngineError::Frame { tick, source })?;
+        max = max.max(frame.len());
+        if world.game_over {
+            break;
+        }
+        let option = game
+            .decision(&world)
+            .map(|d| d.options.len().saturating_sub(1));
+        step_world(game, &mut world, option);
+    }
+    Ok(max)
+}
+
+/// What one tick did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TickReport {
+    /// Tick of the frame now shown (the new root).
+    pub tick: u64,
+    /// Wall-clock time of the replan.
+    pub planning: Duration,
+    /// The replan failed or overran the tick budget.
+    pub missed: bool,
+    /// The buffer ran dry: the swarm held its formation this tick.
+    pub paused: bool,
+    /// Frames in the frame tree after the tick.
+    pub tree_frames: usize,
+    /// Frames without a plan after the tick.
+    pub unplanned: usize,
+    /// Dark drones at the new root.
+    pub hidden_drones: usize,
+    /// The planner's error, if it failed.
+    pub error: Option<String>,
+}
+
+/// Running figures over a whole game.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EngineStats {
+    /// Replan time of every tick, milliseconds.
+    pub planning_ms: Vec<f64>,
+    /// Ticks whose replan failed or overran.
+    pub misses: u32,
+    /// Ticks the swarm held because the buffer ran dry.
+    pub pauses: u32,
+    /// Steps the verifier refused (never flown).
+    pub rejected_steps: u32,
+    /// Ticks the tree limit stopped the buffer from growing.
+    pub limited_ticks: u32,
+    /// Input latency of each applied press, seconds: from the press to the first frame that
+    /// shows its effect.
+    pub latencies: Vec<f64>,
+    /// Presses that found no decision left to make.
+    pub dropped_presses: u32,
+    /// Largest frame tree seen.
+    pub max_tree_frames: usize,
+    /// Hidden (dark) drones at each tick's root.
+    pub hidden_drones: Vec<usize>,
+    /// Most pixels in any frame buffered so far.
+    pub max_pixels: usize,
+    /// Why the verifier refused the last refused step.
+    pub last_refusal: Option<String>,
+}
+
+struct Pending {
+    label: String,
+    at: f64,
+}
+
+/// A game being flown: Algorithm 1 around a [`Game`].
+pub struct Engine {
+    game: Arc<dyn Game>,
+    config: EngineConfig,
+    canvas: SkyCanvas,
+    tree: FrameTree,
+    worlds: FxHashMap<FrameId, (World, Vec<PixelKey>)>,
+    planner: Spicomp,
+    recorder: FlightRecorder,
+    pending: Vec<Pending>,
+    stats: EngineStats,
+    /// Planning is forced to fail while this is non-zero (a test hook for resilience).
+    forced_failures: u32,
+}
+
+impl Engine {
+    /// Starts a game: builds the world, buffers `H` ticks of frames, places the swarm and makes
+    /// the first plan (without a time limit: this happens before the show starts).
+    pub fn new(game: Arc<dyn Game>, config: EngineConfig) -> Result<Engine, EngineError> {
+        let limits = config.limits;
+        let canvas_config = config.canvas.unwrap_or(CanvasConfig::for_limits(&limits));
+        if canvas_config.spacing < limits.safe_distance {
+            return Err(EngineError::SpacingTooSmall {
+                spacing: canvas_config.spacing,
+                safe: limits.safe_distance,
+                capt: limits.safe_distance * std::f32::consts::SQRT_2,
+            });
+        }
+        let (columns, rows) = game.canvas_size();
+        let canvas = SkyCanvas::new(columns, rows, canvas_config, &limits);
+        let mut world = World::new(columns, rows, config.seed);
+        game.init(&mut world);
+        let (frame, keys) = canvas
+            .rasterize(&world)
+            .map_err(|source| EngineError::Frame { tick: 0, source })?;
+        let tree = FrameTree::new(frame, 0, config.step);
+        let root = tree.root();
+        let (parking_min, parking_max) = canvas.parking();
+        let root_plan = initial_formation(
+            &tree.node(root).frame,
+            config.drones,
+            &limits,
+            ParkingVolume {
+                min: parking_min,
+                max: parking_max,
+            },
+            // Parked drones keep a little over the planner's clearance apart, so a drone can
+            // leave the parking plane straight back without brushing its neighbours.
+            limits.safe_distance * 1.07,
+            config.seed,
+        );
+        let root_plan = match root_plan {
+            Ok(plan) => plan,
+            Err(PlanError::TooFewDrones { pixels, drones, .. }) => {
+                return Err(EngineError::TooFewDrones {
+                    drones,
+                    pixels,
+                    suggested: pixels * 3 / 2,
+                });
+            }
+            Err(e) => return Err(EngineError::Formation(e)),
+        };
+        let mut params = config.planner.clone();
+        params.seed = config.seed ^ 0x51c0_4b;
+        params.transit = Some(crate::planner::TransitPlane {
+            normal: glam::Vec3::Y,
+            offset: canvas.transit_offset(),
+            lanes: canvas.config().transit_lanes,
+            lane_spacing: canvas.transit_offset(),
+        });
+        params.time_budget = None;
+        let planner = Spicomp::new(&tree, root_plan.clone(), limits, params);
+        let hold = config.planner.hold_fraction as f64 * config.step;
+        let recorder = FlightRecorder::new(
+            &tree.node(root).frame,
+            &root_plan,
+            0,
+            config.step,
+            limits,
+            hold,
+        );
+        let mut worlds = FxHashMap::default();
+        worlds.insert(root, (world, keys));
+        let mut engine = Engine {
+            game,
+            canvas,
+            tree,
+            worlds,
+            planner,
+            recorder,
+            pending: Vec::new(),
+            stats: EngineStats::default(),
+            forced_failures: 0,
+            config,
+        };
+        engine.fill_buffer(true)?;
+        engine.check_drone_count()?;
+        engine
+            .planner
+            .plan(&engine.tree)
+            .map_err(EngineError::InitialPlan)?;
+        let mut params = engine.planner.params().clone();
+        params.time_budget = Some(engine.config.tick_budget);
+        engine.planner.set_params(params);
+        Ok(engine)
+    }
+
+    fn check_drone_count(&mut self) -> Result<(), EngineError> {
+        let pixels = self.stats.max_pixels;
+        if pixels > self.config.drones {
+            return Err(EngineError::TooFewDrones {
+                drones: self.config.drones,
+                pixels,
+                suggested: (pixels * 3).div_ceil(2),
+            });
+        }
+        Ok(())
+    }
+
+    /// The game.
+    pub fn game(&self) -> &dyn Game {
+        self.game.as_ref()
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    /// The sky canvas.
+    pub fn canvas(&self) -> &SkyCanvas {
+        &self.canvas
+    }
+
+    /// The frame buffer.
+    pub fn tree(&self) -> &FrameTree {
+        &self.tree
+    }
+
+    /// The planner and its plan buffer.
+    pub fn planner(&self) -> &Spicomp {
+        &self.planner
+    }
+
+    /// The show flown so far.
+    pub fn show(&self) -> &Show {
+        self.recorder.show()
+    }
+
+    /// Ends the flight and returns the show (lights out after the last frame).
+    pub fn into_show(mut self) -> Show {
+        self.recorder.finish();
+        self.recorder.into_show()
+    }
+
+    /// The show flown so far, finished (lights out), with the tracking specifications of its
+    /// steps for the verifier.
+    pub fn finished_show(&self) -> (Show, Vec<crate::verify::TrackingSpec>) {
+        let mut recorder = self.recorder.clone();
+        recorder.finish();
+        let tracking = recorder
+            .tracking()
+            .iter()
+            .map(|&(i, w)| crate::verify::TrackingSpec {
+                from_tick_index: i,
+                start_pixel: w.start,
+                end_pixel: w.end,
+            })
+            .collect();
+        (recorder.into_show(), tracking)
+    }
+
+    /// Verifies the whole flight so far with the independent verifier.
+    pub fn verify_flight(&self) -> crate::verify::Report {
+        let (show, tracking) = self.finished_show();
+        verify(
+            &show,
+            &VerifyOptions {
+                tracking,
+                ..VerifyOptions::default()
+            },
+        )
+    }
+
+    /// Figures so far.
+    pub fn stats(&self) -> &EngineStats {
+        &self.stats
+    }
+
+    /// Tick of the frame shown now.
+    pub fn current_tick(&self) -> u64 {
+        self.tree.node(self.tree.root()).tick
+    }
+
+    /// The world behind the frame shown now.
+    pub fn current_world(&self) -> &World {
+        &self.worlds[&self.tree.root()].0
+    }
+
+    /// Whether the game has ended (the frame shown is terminal).
+    pub fn is_over(&self) -> bool {
+        self.tree.live_children(self.tree.root()).next().is_none()
+    }
+
+    /// Makes the next `ticks` replans fail (for testing that the show stays safe and resumes).
+    pub fn force_planning_failures(&mut self, ticks: u32) {
+        self.forced_failures = ticks;
+    }
+
+    /// The player chooses `option` (a label of the game's options) now; it takes effect at the
+    /// first decision frame still open, from the next tick on.
+    pub fn press(&mut self, option: &str) {
+        let at = self.current_tick() as f64 * self.config.step;
+        self.press_at(option, at);
+    }
+
+    /// Like [`Engine::press`] with the press's time on the show clock (for latency).
+    pub fn press_at(&mut self, option: &str, at: f64) {
+        self.pending.push(Pending {
+            label: option.to_string(),
+            at,
+        });
+    }
+
+    /// Presses the option bound to `key`, if any. Returns whether a binding matched.
+    pub fn press_key(&mut self, key: &str, at: f64) -> bool {
+        let binding = self
+            .game
+            .key_bindings()
+            .into_iter()
+            .find(|b| b.key.eq_ignore_ascii_case(key));
+        match binding {
+            Some(b) => {
+                self.press_at(b.option, at);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The autoplay bot's choice for the next open decision, as an option label.
+    pub fn autoplay_choice(&self, roll: u64) -> Option<&'static str> {
+        let (frame, decision) = self.next_open_decision()?;
+        let world = &self.worlds.get(&frame)?.0;
+        let options = self.game.decision(world)?;
+        let choice = self.game.autoplay(world, &options, roll);
+        let _ = decision;
+        options.options.get(choice).copied()
+    }
+
+    /// The first decision frame on the path that will be flown whose variable is still nil.
+    fn next_open_decision(&self) -> Option<(FrameId, &DecisionVariable)> {
+        let mut cur = self.tree.root();
+        loop {
+            let node = self.tree.node(cur);
+            if let Some(d) = &node.decision
+                && d.chosen.is_none()
+            {
+                return Some((cur, d));
+            }
+            cur = self.tree.next_effective(cur)?;
+            if !self.tree.contains(cur) {
+                return None;
+            }
+        }
+    }
+
+    /// One tick of Algorithm 1.
+    pub fn tick(&mut self) -> TickReport {
+        self.apply_decisions();
+        let root = self.tree.root();
+        let next = self
+            .tree
+            .next_effective(root)
+            .filter(|&n| self.tree.contains(n));
+        let paused = match next {
+            Some(next) if self.planner.frame_plan(next).is_some() && self.step_verifies(next) => {
+                self.fly(root, next);
+                false
+            }
+            Some(_) | None if !self.is_over() => {
+                self.hold();
+                true
+            }
+            _ => false,
+        };
+        if !paused {
+            self.fill_buffer(false).ok();
+        }
+        let report = self.replan(paused);
+        self.stats
+            .planning_ms
+            .push(report.planning.as_secs_f64() * 1e3);
+        if report.missed {
+            self.stats.misses += 1;
+        }
+        if paused {
+            self.stats.pauses += 1;
+        }
+        self.stats.max_tree_frames = self.stats.max_tree_frames.max(report.tree_frames);
+        self.stats.hidden_drones.push(report.hidden_drones);
+        report
+    }
+
+    /// Applies the presses since the last tick to the open decision frames, pruning the
+    /// subtrees they rule out.
+    fn apply_decisions(&mut self) {
+        let pending = std::mem::take(&mut self.pending);
+        for press in pending {
+            let mut cur = Some(self.tree.root());
+            let mut applied = false;
+            while let Some(f) = cur.filter(|&f| self.tree.contains(f)) {
+                let node = self.tree.node(f);
+                if let Some(d) = &node.decision
+                    && d.chosen.is_none()
+                    && let Some(option) = d.options.iter().position(|o| *o == press.label)
+                {
+                    let effect_tick = node.tick + 1;
+                    if let Ok(removed) = self.tree.decide(f, option) {
+                        self.forget(&removed);
+                    }
+                    let latency = effect_tick as f64 * self.config.step - press.at;
+                    self.stats.latencies.push(latency.max(0.0));
+                    applied = true;
+                    break;
+                }
+                cur = self.tree.next_effective(f);
+            }
+            if !applied {
+                self.stats.dropped_presses += 1;
+            }
+        }
+    }
+
+    fn forget(&mut self, removed: &[FrameId]) {
+        self.planner.forget(removed);
+        for f in removed {
+            self.worlds.remove(f);
+        }
+    }
+
+    /// Checks the step from the root to `next` with the independent verifier.
+    fn step_verifies(&mut self, next: FrameId) -> bool {
+        if !self.config.verify_steps {
+            return true;
+        }
+        let root = self.tree.root();
+        let (Some(root_plan), Some(next_plan)) =
+            (self.planner.frame_plan(root), self.planner.frame_plan(next))
+        else {
+            return false;
+        };
+        let root_node = self.tree.node(root);
+        let next_node = self.tree.node(next);
+        let mut step = FlightRecorder::new(
+            &root_node.frame,
+            root_plan,
+            root_node.tick,
+            self.config.step,
+            self.config.limits,
+            self.hold_time(),
+        );
+        step.record_step(
+            (&root_node.frame, root_plan),
+            (&next_node.frame, next_plan),
+            next_node.tick,
+            &next_node.tracking,
+        );
+        let options = VerifyOptions {
+            tracking: next_node
+                .tracking
+                .iter()
+                .map(|w| crate::verify::TrackingSpec {
+                    from_tick_index: 0,
+                    start_pixel: w.start,
+                    end_pixel: w.end,
+                })
+                .collect(),
+            ..VerifyOptions::default()
+        };
+        let report = verify(step.show(), &options);
+        if report.is_clean() {
+            true
+        } else {
+            self.stats.rejected_steps += 1;
+            self.stats.last_refusal = report.breaches.first().map(|b| b.to_string());
+            self.planner.unplan_subtree(&self.tree, next);
+            false
+        }
+    }
+
+    fn hold_time(&self) -> f64 {
+        self.config.planner.hold_fraction as f64 * self.config.step
+    }
+
+    /// Executes the step from the root to `next` and makes `next` the root.
+    fn fly(&mut self, root: FrameId, next: FrameId) {
+        let root_node = self.tree.node(root);
+        let next_node = self.tree.node(next);
+        self.recorder.record_step(
+            (
+                &root_node.frame,
+                self.planner.frame_plan(root).expect("root planned"),
+            ),
+            (
+                &next_node.frame,
+                self.planner.frame_plan(next).expect("next planned"),
+            ),
+            next_node.tick,
+            &next_node.tracking,
+        );
+        if let Ok(removed) = self.tree.advance_root(next) {
+            self.forget(&removed);
+        }
+    }
+
+    /// The buffer ran dry: the swarm holds the current formation for one tick, and every
+    /// buffered frame is shown one tick later.
+    fn hold(&mut self) {
+        let root = self.tree.root();
+        let node = self.tree.node(root);
+        let plan = self.planner.frame_plan(root).expect("root planned").clone();
+        let held = FramePlan {
+            depart: vec![0.0; plan.drone_count()],
+            ..plan.clone()
+        };
+        let frame: Frame = node.frame.clone();
+        let tick = node.tick + 1;
+        self.recorder
+            .record_step((&frame, &plan), (&frame, &held), tick, &[]);
+        self.tree.shift_ticks(1);
+    }
+
+    /// Extends every leaf to the buffer depth, branching at decision frames.
+    fn fill_buffer(&mut self, initial: bool) -> Result<(), EngineError> {
+        let depth = self.config.buffer_depth as u64;
+        let reach = self.config.limits.reach(self.config.step);
+        loop {
+            let root_tick = self.current_tick();
+            let leaves: Vec<FrameId> = self
+                .tree
+                .leaves()
+                .into_iter()
+                .filter(|&l| self.tree.node(l).tick < root_tick + depth)
+                .filter(|l| self.worlds.get(l).is_some_and(|(w, _)| !w.game_over))
+                .collect();
+            if leaves.is_empty() {
+                return Ok(());
+            }
+            for leaf in leaves {
+                let (world, keys) = self.worlds[&leaf].clone();
+                if self.tree.node(leaf).tick < self.config.lead_in_ticks {
+                    self.hold_opening_frame(leaf, world, keys);
+                    continue;
+                }
+                let decision = self.game.decision(&world).filter(|d| d.options.len() > 1);
+                let options: Vec<Option<usize>> = match &decision {
+                    Some(d) => (0..d.options.len()).map(Some).collect(),
+                    None => vec![None],
+                };
+                if self.tree.len() + options.len() > self.config.tree_limit {
+                    if initial {
+                        return Err(self.tree_too_large());
+                    }
+                    self.stats.limited_ticks += 1;
+                    return Ok(());
+                }
+                for option in options {
+                    let mut child_world = world.clone();
+                    step_world(self.game.as_ref(), &mut child_world, option);
+                    let tick = self.tree.node(leaf).tick + 1;
+                    let (frame, child_keys) = self
+                        .canvas
+                        .rasterize(&child_world)
+                        .map_err(|source| EngineError::Frame { tick, source })?;
+                    let parent_frame = &self.tree.node(leaf).frame;
+                    let tracking = SkyCanvas::tracking(
+                        (parent_frame, &keys),
+                        (&frame, &child_keys),
+                        f32::INFINITY,
+                    );
+                    if initial {
+                        self.check_tracking_speed(parent_frame, &frame, &tracking, reach)?;
+                    }
+                    let tracking: Vec<_> = tracking
+                        .into_iter()
+                        .filter(|w| {
+                            parent_frame.pixels()[w.start as usize]
+                                .position
+                                .distance(frame.pixels()[w.end as usize].position)
+                                <= reach
+                        })
+                        .collect();
+                    self.stats.max_pixels = self.stats.max_pixels.max(frame.len());
+                    let child = self
+                        .tree
+                        .add_child(leaf, frame, tracking)
+                        .expect("tracking built from these frames");
+                    self.worlds.insert(child, (child_world, child_keys));
+                }
+                if let Some(d) = decision {
+                    let labels = d.options.iter().map(|s| s.to_string()).collect();
+                    self.tree
+                        .set_decision(leaf, DecisionVariable::new(labels, d.default))
+                        .expect("one child per option");
+                }
+            }
+        }
+    }
+
+    /// During the lead-in the opening frame repeats, every pixel kept by its drone.
+    fn hold_opening_frame(&mut self, leaf: FrameId, world: World, keys: Vec<PixelKey>) {
+        let frame = self.tree.node(leaf).frame.clone();
+        let tracking = (0..frame.len() as u32)
+            .map(|i| crate::model::TrackedPixel { start: i, end: i })
+            .collect();
+        let child = self
+            .tree
+            .add_child(leaf, frame, tracking)
+            .expect("identity tracking is valid");
+        self.worlds.insert(child, (world, keys));
+    }
+
+    fn check_tracking_speed(
+        &self,
+        parent: &Frame,
+        child: &Frame,
+        tracking: &[crate::model::TrackedPixel],
+        reach: f32,
+    ) -> Result<(), EngineError> {
+        for w in tracking {
+            let distance = parent.pixels()[w.start as usize]
+                .position
+                .distance(child.pixels()[w.end as usize].position);
+            if distance > reach * 1.0001 {
+                return Err(EngineError::TooSlowForSprites {
+                    distance,
+                    reach,
+                    needed: distance / self.config.step as f32,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn tree_too_large(&self) -> EngineError {
+        // Frames grow about geometrically with depth: scale the depth down to fit.
+        let frames = self.tree.len();
+        let depth = self.config.buffer_depth;
+        let mut suggested = depth;
+        let mut estimate = frames as f64;
+        while suggested > 1 && estimate > self.config.tree_limit as f64 {
+            suggested -= 1;
+            estimate /= (frames as f64).powf(1.0 / depth.max(1) as f64);
+        }
+        EngineError::TreeTooLarge {
+            frames,
+            limit: self.config.tree_limit,
+            depth,
+            suggested_depth: suggested,
+        }
+    }
+
+    /// Replans the unplanned frames within the tick budget.
+    fn replan(&mut self, paused: bool) -> TickReport {
+        let start = Instant::now();
+        let result = if self.forced_failures > 0 {
+            self.forced_failures -= 1;
+            Err("planning failure forced for testing".to_string())
+        } else {
+            self.planner.plan(&self.tree).map_err(|e| e.to_string())
+        };
+        let planning = start.elapsed();
+        let root = self.tree.root();
+        let root_pixels = self.tree.node(root).frame.len();
+        TickReport {
+            tick: self.current_tick(),
+            planning,
+            missed: result.is_err() || planning > self.config.tick_budget,
+            paused,
+            tree_frames: self.tree.len(),
+            unplanned: self.planner.unplanned(&self.tree),
+            hidden_drones: self.planner.drone_count() - root_pixels,
+            error: result.err(),
+        }
+    }
+}

@@ -5,8 +5,7 @@
 mod show_file;
 
 pub use show_file::{
-    FORMAT_NAME, FORMAT_VERSION, ShowFileError, read_show, show_from_json, show_to_json,
-    write_show,
+    FORMAT_NAME, FORMAT_VERSION, ShowFileError, read_show, show_from_json, show_to_json, write_show,
 };
 
 mod csv;

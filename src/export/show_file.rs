@@ -214,7 +214,10 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
     let mut frames = Vec::with_capacity(file.frames.len());
     for (i, f) in file.frames.iter().enumerate() {
         if !f.t.is_finite() {
-            return Err(invalid(format!("frames[{i}].t"), "not a finite time".into()));
+            return Err(invalid(
+                format!("frames[{i}].t"),
+                "not a finite time".into(),
+            ));
         }
         if i > 0 && f.t <= file.frames[i - 1].t {
             return Err(invalid(
@@ -229,9 +232,8 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
         let mut pixels = Vec::with_capacity(f.pixels.len());
         for (j, p) in f.pixels.iter().enumerate() {
             let field = || format!("frames[{i}].pixels[{j}]");
-            let position = finite_position(p[0], p[1], p[2]).ok_or_else(|| {
-                invalid(field(), "position is not finite".into())
-            })?;
+            let position = finite_position(p[0], p[1], p[2])
+                .ok_or_else(|| invalid(field(), "position is not finite".into()))?;
             let color = color(p[3], p[4], p[5]).map_err(|m| invalid(field(), m))?;
             pixels.push(Pixel::new(position, color));
         }
@@ -309,7 +311,9 @@ fn color(r: f64, g: f64, b: f64) -> Result<Rgb, String> {
         if v.fract() == 0.0 && (0.0..=255.0).contains(&v) {
             Ok(v as u8)
         } else {
-            Err(format!("colour channel {v} is not an integer from 0 to 255"))
+            Err(format!(
+                "colour channel {v} is not an integer from 0 to 255"
+            ))
         }
     };
     Ok(Rgb([channel(r)?, channel(g)?, channel(b)?]))
@@ -381,9 +385,16 @@ mod tests {
         let text = show_to_json(&tiny_show()).replace("[0.1,0.5,0.0,10.0]", "[0.0,0.5,0.0,10.0]");
         let err = show_from_json(&text, "x.json").unwrap_err().to_string();
         assert!(err.contains("drones[0].path[1]"), "{err}");
-        let err = show_from_json("{\"format\":1", "x.json").unwrap_err().to_string();
+        let err = show_from_json("{\"format\":1", "x.json")
+            .unwrap_err()
+            .to_string();
         assert!(err.starts_with("x.json: line 1"), "{err}");
         let text = show_to_json(&tiny_show()).replace("\"version\":1", "\"version\":2");
-        assert!(show_from_json(&text, "x").unwrap_err().to_string().contains("version"));
+        assert!(
+            show_from_json(&text, "x")
+                .unwrap_err()
+                .to_string()
+                .contains("version")
+        );
     }
 }

@@ -1,1 +1,82 @@
-//! TODO
+//! The game authoring API. A game is plain Rust: it implements [`Game`] — an initial
+//! [`World`], the options a player has at a decision tick, one fixed-step update given the
+//! chosen option, key bindings and a title — and the engine ([`crate::controller`]) does the
+//! rest: it branches the world for every option the player may still take, rasterises each
+//! branch onto the [`SkyCanvas`] as frames, derives the pixel tracking specifications from
+//! sprites that move smoothly, and plans the swarm.
+//!
+//! The [`World`] is an ECS-like store: entities with optional components (position, velocity,
+//! sprite, motion kind, lifetime, collider, tag) and systems run in a fixed order each tick
+//! (game update — input and spawning —, movement, collisions, despawn, score). It is
+//! deterministic and cheap to clone (sprites are shared), so the engine can branch it freely.
+
+mod canvas;
+mod sprite;
+mod world;
+
+pub use canvas::{CanvasConfig, SkyCanvas};
+pub use sprite::{Sprite, SpriteError, SpritePixel};
+pub use world::{Entity, EntityId, Motion, Tag, World};
+
+/// The options a player has at a decision tick.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Decision {
+    /// Option labels, e.g. `["stay", "left", "right"]`; the frame tree branches on each.
+    pub options: Vec<&'static str>,
+    /// Index of the option taken when the player chooses none.
+    pub default: usize,
+}
+
+/// A key that chooses an option.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct KeyBinding {
+    /// Key name as the window reports it: `"Left"`, `"Right"`, `"Up"`, `"Down"`, `"Space"`,
+    /// `"Enter"`, a letter `"A"`–`"Z"` or a digit.
+    pub key: &'static str,
+    /// The option label it chooses.
+    pub option: &'static str,
+}
+
+/// A game the engine can run. Implementations are deterministic: the same seed and the same
+/// options give the same worlds.
+pub trait Game: Send + Sync {
+    /// Short name used on the command line (`swarmcade run NAME`).
+    fn name(&self) -> &'static str;
+    /// Title shown to players.
+    fn title(&self) -> &'static str;
+    /// One line describing the game.
+    fn description(&self) -> &'static str;
+    /// Size of the sky canvas in pixels (columns, rows).
+    fn canvas_size(&self) -> (u32, u32);
+    /// Drones the game is meant to be flown with by default.
+    fn default_drones(&self) -> usize;
+    /// Builds the initial world.
+    fn init(&self, world: &mut World);
+    /// The options the player has at this world's tick, or `None` when there is no decision.
+    fn decision(&self, world: &World) -> Option<Decision>;
+    /// Advances the game logic one tick. `option` is the index of the chosen option when this
+    /// tick was a decision tick. Runs before movement, collisions and despawn.
+    fn update(&self, world: &mut World, option: Option<usize>);
+    /// Called by the collision system for every pair of overlapping entities with colliders.
+    fn on_collision(&self, _world: &mut World, _a: EntityId, _b: EntityId) {}
+    /// Keys and the options they choose.
+    fn key_bindings(&self) -> Vec<KeyBinding>;
+    /// The autoplay bot's choice at a decision; defaults to a uniformly random option.
+    fn autoplay(&self, _world: &World, decision: &Decision, roll: u64) -> usize {
+        (roll % decision.options.len().max(1) as u64) as usize
+    }
+}
+
+/// Advances `world` one tick: the game's update, then the systems in their fixed order.
+pub fn step_world(game: &dyn Game, world: &mut World, option: Option<usize>) {
+    game.update(world, option);
+    world.run_movement();
+    for (a, b) in world.collisions() {
+        if world.get(a).is_some() && world.get(b).is_some() {
+            game.on_collision(world, a, b);
+        }
+    }
+    world.run_despawn();
+    world.run_score_display();
+    world.tick += 1;
+}

@@ -95,7 +95,9 @@ pub enum TreeError {
         index: u32,
     },
     /// A decision variable must have one option per child and a default among them.
-    #[error("decision at {frame} has {options} options and default {default} for {children} children")]
+    #[error(
+        "decision at {frame} has {options} options and default {default} for {children} children"
+    )]
     BadDecision {
         /// The decision frame.
         frame: FrameId,
@@ -380,7 +382,13 @@ impl FrameTree {
         let mut removed = Vec::new();
         let mut stack = vec![id];
         while let Some(f) = stack.pop() {
-            stack.extend(self.node(f).children.iter().copied().filter(|&c| self.contains(c)));
+            stack.extend(
+                self.node(f)
+                    .children
+                    .iter()
+                    .copied()
+                    .filter(|&c| self.contains(c)),
+            );
             removed.push(f);
         }
         for &f in &removed {
@@ -420,6 +428,15 @@ impl FrameTree {
         removed.push(old);
         self.root = child;
         Ok(removed)
+    }
+
+    /// Delays every frame by `ticks` (the show paused while the buffer held).
+    pub fn shift_ticks(&mut self, ticks: u64) {
+        for slot in &mut self.slots {
+            if let Some(node) = slot.node.as_mut() {
+                node.tick += ticks;
+            }
+        }
     }
 
     /// Live children of `id` (at a decision frame after [`FrameTree::decide`], only the kept one).
@@ -558,8 +575,11 @@ mod tests {
         let root = t.root();
         let a = t.add_child(root, Frame::empty(), vec![]).unwrap();
         let b = t.add_child(root, Frame::empty(), vec![]).unwrap();
-        t.set_decision(root, DecisionVariable::new(vec!["wait".into(), "fire".into()], 0))
-            .unwrap();
+        t.set_decision(
+            root,
+            DecisionVariable::new(vec!["wait".into(), "fire".into()], 0),
+        )
+        .unwrap();
         (t, root, a, b)
     }
 
@@ -598,7 +618,11 @@ mod tests {
     fn single_child_rule_and_tracking_are_checked() {
         let mut t = FrameTree::new(Frame::empty(), 0, 0.1);
         let root = t.root();
-        let bad = t.add_child(root, Frame::empty(), vec![TrackedPixel { start: 0, end: 0 }]);
+        let bad = t.add_child(
+            root,
+            Frame::empty(),
+            vec![TrackedPixel { start: 0, end: 0 }],
+        );
         assert!(matches!(bad, Err(TreeError::TrackedPixelOutOfRange { .. })));
     }
 }

@@ -79,7 +79,12 @@ pub fn min_distance_delayed(a: &DelayedMove, b: &DelayedMove, duration: f32) -> 
     } else {
         (b.delay, a.delay)
     };
-    let cuts = [0.0, d1.clamp(0.0, duration), d2.clamp(0.0, duration), duration];
+    let cuts = [
+        0.0,
+        d1.clamp(0.0, duration),
+        d2.clamp(0.0, duration),
+        duration,
+    ];
     let (va, vb) = (a.velocity(duration), b.velocity(duration));
     let mut best = f32::INFINITY;
     for w in cuts.windows(2) {
@@ -134,19 +139,19 @@ mod tests {
 
     #[test]
     fn head_on_motions_meet() {
-        let (s, d) = closest_approach(
-            Vec3::ZERO,
-            Vec3::X,
-            Vec3::new(2.0, 0.0, 0.0),
-            -Vec3::X,
-            5.0,
-        );
+        let (s, d) = closest_approach(Vec3::ZERO, Vec3::X, Vec3::new(2.0, 0.0, 0.0), -Vec3::X, 5.0);
         assert!((s - 1.0).abs() < 1e-6 && d < 1e-6);
     }
 
     #[test]
     fn closest_point_is_clamped_to_the_interval() {
-        let (s, d) = closest_approach(Vec3::ZERO, Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0), -Vec3::X, 1.0);
+        let (s, d) = closest_approach(
+            Vec3::ZERO,
+            Vec3::ZERO,
+            Vec3::new(3.0, 0.0, 0.0),
+            -Vec3::X,
+            1.0,
+        );
         assert_eq!(s, 1.0);
         assert!((d - 2.0).abs() < 1e-6);
     }
@@ -154,8 +159,16 @@ mod tests {
     #[test]
     fn a_start_delay_can_avoid_a_crossing() {
         // b crosses a's start point during the first half; a waits, then leaves.
-        let a = DelayedMove { from: Vec3::ZERO, to: Vec3::new(0.0, 0.0, 0.4), delay: 0.05 };
-        let b = DelayedMove { from: Vec3::new(-0.4, 0.0, 0.0), to: Vec3::new(0.4, 0.0, 0.0), delay: 0.0 };
+        let a = DelayedMove {
+            from: Vec3::ZERO,
+            to: Vec3::new(0.0, 0.0, 0.4),
+            delay: 0.05,
+        };
+        let b = DelayedMove {
+            from: Vec3::new(-0.4, 0.0, 0.0),
+            to: Vec3::new(0.4, 0.0, 0.0),
+            delay: 0.0,
+        };
         let with_delay = min_distance_delayed(&a, &b, 0.1);
         let a0 = DelayedMove { delay: 0.0, ..a };
         let without = min_distance_delayed(&a0, &b, 0.1);
@@ -165,18 +178,44 @@ mod tests {
 
     #[test]
     fn delayed_moves_agree_with_trajectories() {
-        let a = DelayedMove { from: Vec3::ZERO, to: Vec3::new(0.6, 0.0, 0.0), delay: 0.03 };
-        let b = DelayedMove { from: Vec3::new(1.0, 0.5, 0.0), to: Vec3::new(0.2, 0.5, 0.1), delay: 0.07 };
+        let a = DelayedMove {
+            from: Vec3::ZERO,
+            to: Vec3::new(0.6, 0.0, 0.0),
+            delay: 0.03,
+        };
+        let b = DelayedMove {
+            from: Vec3::new(1.0, 0.5, 0.0),
+            to: Vec3::new(0.2, 0.5, 0.1),
+            delay: 0.07,
+        };
         let ta = Trajectory::new(vec![
-            Waypoint { t: 0.0, position: a.from },
-            Waypoint { t: 0.03, position: a.from },
-            Waypoint { t: 0.1, position: a.to },
+            Waypoint {
+                t: 0.0,
+                position: a.from,
+            },
+            Waypoint {
+                t: 0.03,
+                position: a.from,
+            },
+            Waypoint {
+                t: 0.1,
+                position: a.to,
+            },
         ])
         .unwrap();
         let tb = Trajectory::new(vec![
-            Waypoint { t: 0.0, position: b.from },
-            Waypoint { t: 0.07, position: b.from },
-            Waypoint { t: 0.1, position: b.to },
+            Waypoint {
+                t: 0.0,
+                position: b.from,
+            },
+            Waypoint {
+                t: 0.07,
+                position: b.from,
+            },
+            Waypoint {
+                t: 0.1,
+                position: b.to,
+            },
         ])
         .unwrap();
         let exact = min_distance_delayed(&a, &b, 0.1);

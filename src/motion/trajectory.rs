@@ -136,8 +136,14 @@ mod tests {
     #[test]
     fn evaluates_between_and_outside_waypoints() {
         let t = Trajectory::new(vec![
-            Waypoint { t: 1.0, position: Vec3::ZERO },
-            Waypoint { t: 2.0, position: Vec3::new(2.0, 0.0, 0.0) },
+            Waypoint {
+                t: 1.0,
+                position: Vec3::ZERO,
+            },
+            Waypoint {
+                t: 2.0,
+                position: Vec3::new(2.0, 0.0, 0.0),
+            },
         ])
         .unwrap();
         assert_eq!(t.position_at(0.0), Vec3::ZERO);
@@ -149,17 +155,27 @@ mod tests {
     #[test]
     fn refuses_time_going_backwards() {
         let bad = Trajectory::new(vec![
-            Waypoint { t: 1.0, position: Vec3::ZERO },
-            Waypoint { t: 1.0, position: Vec3::ONE },
+            Waypoint {
+                t: 1.0,
+                position: Vec3::ZERO,
+            },
+            Waypoint {
+                t: 1.0,
+                position: Vec3::ONE,
+            },
         ]);
-        assert!(matches!(bad, Err(TrajectoryError::NotIncreasing { index: 1, .. })));
+        assert!(matches!(
+            bad,
+            Err(TrajectoryError::NotIncreasing { index: 1, .. })
+        ));
     }
 
     #[test]
     fn compact_push_drops_collinear_points() {
         let mut t = Trajectory::default();
         for k in 0..5 {
-            t.push_compact(k as f64, Vec3::new(k as f32, 0.0, 0.0)).unwrap();
+            t.push_compact(k as f64, Vec3::new(k as f32, 0.0, 0.0))
+                .unwrap();
         }
         assert_eq!(t.waypoints().len(), 2);
         t.push_compact(5.0, Vec3::new(4.0, 0.0, 0.0)).unwrap();

@@ -18,14 +18,15 @@ pub struct ParkingVolume {
 }
 
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
-/// placed uniformly at random in `parking`, at least the safe distance (plus `margin`) from
-/// every other drone. Errors if there are fewer drones than pixels or the volume is too full.
+/// placed uniformly at random in `parking`, at least `spacing` (itself at least the safe
+/// distance) from every other drone. Errors if there are fewer drones than pixels or the volume
+/// is too full.
 pub fn initial_formation(
     root: &Frame,
     drones: usize,
     limits: &Limits,
     parking: ParkingVolume,
-    margin: f32,
+    spacing: f32,
     seed: u64,
 ) -> Result<FramePlan, PlanError> {
     if drones < root.len() {
@@ -35,7 +36,7 @@ pub fn initial_formation(
             drones,
         });
     }
-    let clearance = limits.safe_distance + margin;
+    let clearance = spacing.max(limits.safe_distance);
     let mut grid = SpatialHash::new(clearance);
     let mut positions: Vec<Vec3> = Vec::with_capacity(drones);
     for p in root.pixels() {

@@ -50,6 +50,24 @@ pub struct PlannerParams {
     pub max_backtracks: u32,
     /// Most candidate drones tried for one pixel in the backward search, per trial.
     pub relocation_candidates: u32,
+    /// A plane parallel to the display where hidden drones travel sideways; relocations leave
+    /// their plane along its normal, cross in it, and come in along the normal, so they never
+    /// brush past drones waiting in the parking or display planes. `None`: straight lines only.
+    pub transit: Option<TransitPlane>,
+}
+
+/// The planes `{p : p · normal = offset + k × lane_spacing}`, `k < lanes`, hidden drones cross
+/// in: more lanes, less crossing traffic in each.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct TransitPlane {
+    /// Unit normal (for a display in the x–z plane: +y).
+    pub normal: Vec3,
+    /// Offset of the first lane along the normal, metres.
+    pub offset: f32,
+    /// Number of parallel lanes.
+    pub lanes: u32,
+    /// Distance between lanes, metres (at least the safe distance).
+    pub lane_spacing: f32,
 }
 
 impl Default for PlannerParams {
@@ -64,7 +82,8 @@ impl Default for PlannerParams {
             reach_margin: 0.98,
             clearance_margin: 0.01,
             max_backtracks: 64,
-            relocation_candidates: 6,
+            relocation_candidates: 12,
+            transit: None,
         }
     }
 }

@@ -109,42 +109,62 @@ pub struct Spicomp {
     undo_log: Vec<Undo>,
 }
 
-/// A planned relocation of one hidden drone: hold at `start` until `depart`, fly straight,
-/// reach `target` at `arrive` and hold there.
-#[derive(Copy, Clone, Debug)]
+/// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
+/// Only the end of the opening hold may fall inside a step; every other corner is at a tick.
+#[derive(Clone, Debug)]
 struct Relocation {
     drone: u32,
     start: Vec3,
-    target: Vec3,
-    depart: f64,
-    arrive: f64,
+    points: Vec<(f64, Vec3)>,
 }
 
 impl Relocation {
     fn at(&self, t: f64) -> Vec3 {
-        if t <= self.depart {
-            self.start
-        } else if t >= self.arrive {
-            self.target
-        } else {
-            let s = ((t - self.depart) / (self.arrive - self.depart)) as f32;
-            self.start.lerp(self.target, s)
+        let p = &self.points;
+        if t <= p[0].0 {
+            return p[0].1;
         }
+        let last = p[p.len() - 1];
+        if t >= last.0 {
+            return last.1;
+        }
+        let i = p.partition_point(|w| w.0 <= t);
+        let (a, b) = (p[i - 1], p[i]);
+        let s = ((t - a.0) / (b.0 - a.0)) as f32;
+        a.1.lerp(b.1, s)
     }
 
     /// The step from `t0` to `t0 + step` as a delayed straight move.
     fn step_move(&self, t0: f64, step: f64) -> DelayedMove {
-        let delay = if self.depart > t0 {
-            (self.depart - t0).min(step) as f32
-        } else {
+        let from = self.at(t0);
+        let to = self.at(t0 + step);
+        // The drone holds still (before its first waypoint, or on a repeated position) until its
+        // first moving segment: that hold, if it ends inside the step, is the start delay.
+        let moving_from = self
+            .points
+            .windows(2)
+            .find(|w| w[1].0 > t0 + 1e-9 && w[0].1 != w[1].1)
+            .map_or(t0, |w| w[0].0);
+        let delay = if from == to {
             0.0
+        } else {
+            (moving_from - t0).clamp(0.0, step) as f32
         };
-        DelayedMove {
-            from: self.at(t0),
-            to: self.at(t0 + step),
-            delay,
+        DelayedMove { from, to, delay }
+    }
+}
+
+/// Builds waypoints from `(time, position)` pairs, dropping repeated times.
+fn waypoints(points: &[(f64, Vec3)]) -> Vec<(f64, Vec3)> {
+    let mut out: Vec<(f64, Vec3)> = Vec::with_capacity(points.len());
+    for &(t, p) in points {
+        match out.last_mut() {
+            Some(last) if (t - last.0).abs() < 1e-9 => last.1 = p,
+            Some(last) if t < last.0 => return Vec::new(),
+            _ => out.push((t, p)),
         }
     }
+    out
 }
 
 impl Spicomp {
@@ -377,7 +397,11 @@ impl Spicomp {
         for _trial in 1..=self.params.trial_max {
             report.trials += 1;
             let savepoint = self.undo_log.len();
-            let counts = (report.forward_assignments, report.relocations, report.dodges);
+            let counts = (
+                report.forward_assignments,
+                report.relocations,
+                report.dodges,
+            );
             match self.try_frame(tree, frame, &path, report) {
                 Ok(draft) => {
                     self.commit(frame, &path, draft);
@@ -433,13 +457,15 @@ impl Spicomp {
         for round in 0..ROUNDS {
             report.forward_assignments +=
                 self.forward_assign(tree, frame, parent, &mut draft, &pending, &excluded);
-            let freed = self.resolve_conflicts(tree, frame, parent, &mut draft, &mut excluded, report)?;
+            let freed =
+                self.resolve_conflicts(tree, frame, parent, &mut draft, &mut excluded, report)?;
             pending = draft.plan.unassigned_pixels().collect();
             if freed == 0 || round + 1 == ROUNDS {
                 break;
             }
         }
         if !pending.is_empty() && self.params.backward_search {
+            report.dodges += self.clear_pixels(tree, frame, parent, &mut draft, &pending);
             report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
             pending = draft.plan.unassigned_pixels().collect();
         }
@@ -610,14 +636,18 @@ impl Spicomp {
                 } else if self.dodge(&parent_plan, draft, flexible, other) {
                     report.dodges += 1;
                 } else {
-                    return Err(TrialFailure::Short(draft.plan.unassigned_pixels().collect()));
+                    return Err(TrialFailure::Short(
+                        draft.plan.unassigned_pixels().collect(),
+                    ));
                 }
             }
         }
         if self.draft_conflicts(&parent_plan, draft).is_empty() {
             Ok(freed)
         } else {
-            Err(TrialFailure::Short(draft.plan.unassigned_pixels().collect()))
+            Err(TrialFailure::Short(
+                draft.plan.unassigned_pixels().collect(),
+            ))
         }
     }
 
@@ -666,41 +696,141 @@ impl Spicomp {
     }
 
     /// Moves idle drone `w` out of the way of `threat` within one step, if a safe place exists.
+    /// A drone boxed in by other idle drones pushes the one in its way first (up to `depth`
+    /// deep).
     fn dodge(&self, parent_plan: &FramePlan, draft: &mut Draft, w: u32, threat: u32) -> bool {
+        let from = draft.plan.positions[threat as usize];
+        self.dodge_with_pushes(parent_plan, draft, w, from, Some(threat), 2)
+    }
+
+    fn dodge_with_pushes(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &mut Draft,
+        w: u32,
+        away_from: Vec3,
+        threat: Option<u32>,
+        depth: u32,
+    ) -> bool {
         let wi = w as usize;
         if draft.tracked.get(wi) || draft.plan.pixel_of[wi] != NO_PIXEL {
             return false;
         }
         let from = parent_plan.positions[wi];
         let hold = self.hold_after(parent_plan, wi);
-        let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
-        let away = (from - draft.plan.positions[threat as usize]).normalize_or_zero();
-        let directions = [Vec3::Y, away, Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::X, -Vec3::Y];
-        for scale in [0.95, 0.5] {
-            for dir in directions {
-                if dir == Vec3::ZERO {
-                    continue;
+        // Prefer moves within the drone's own plane (parallel to the display) or straight back
+        // out of it, away from the threat; every placement is checked anyway.
+        let normal = self
+            .params
+            .transit
+            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero());
+        let in_plane = |d: Vec3| (d - normal * d.dot(normal)).normalize_or_zero();
+        let away = in_plane(from - away_from);
+        let (a, b) = if normal == Vec3::ZERO {
+            (Vec3::X, Vec3::Z)
+        } else {
+            normal.any_orthonormal_pair()
+        };
+        let directions = [
+            away,
+            (away + normal).normalize_or_zero(),
+            (away * 0.5 + normal).normalize_or_zero(),
+            normal,
+            a,
+            -a,
+            b,
+            -b,
+            (a + b).normalize(),
+            (a - b).normalize(),
+            (b - a).normalize(),
+            -(a + b).normalize(),
+        ];
+        let mut blocker = None;
+        // A drone holding a hopping pixel lit may cut the hold short (the pixel then shows for
+        // less of its tick) when a sprite needs the room.
+        // (never to nothing: the pixel must still be lit at its frame's time).
+        for delay in [hold, hold / 2.0, hold / 4.0] {
+            let reach = self.limits.reach(self.step - delay) * self.params.reach_margin;
+            for scale in [0.95, 0.5] {
+                for dir in directions {
+                    if dir == Vec3::ZERO {
+                        continue;
+                    }
+                    let to = from + dir * reach * scale;
+                    if to.z < 1.0 {
+                        continue;
+                    }
+                    let mv = DelayedMove {
+                        from,
+                        to,
+                        delay: delay as f32,
+                    };
+                    match self.first_conflict(
+                        &parent_plan.positions,
+                        &draft.plan,
+                        &draft.grid,
+                        w,
+                        &mv,
+                    ) {
+                        None => {
+                            draft.move_to(wi, to, delay as f32, &parent_plan.positions);
+                            draft.own.set(wi, true);
+                            return true;
+                        }
+                        Some(hit) if blocker.is_none() && Some(hit) != threat => {
+                            blocker = Some(hit)
+                        }
+                        Some(_) => {}
+                    }
                 }
-                let to = from + dir * reach * scale;
-                if to.z < 1.0 {
-                    continue;
-                }
-                let mv = DelayedMove {
-                    from,
-                    to,
-                    delay: hold as f32,
-                };
-                if self
-                    .first_conflict(&parent_plan.positions, &draft.plan, &draft.grid, w, &mv)
-                    .is_none()
+            }
+            if hold == 0.0 {
+                break;
+            }
+        }
+        // Boxed in: push the first idle drone in the way, then try once more.
+        if depth > 0
+            && let Some(h) = blocker
+            && draft.is_free(h as usize, &parent_plan.positions)
+            && self.dodge_with_pushes(parent_plan, draft, h, from, Some(w), depth - 1)
+        {
+            return self.dodge_with_pushes(parent_plan, draft, w, away_from, threat, 0);
+        }
+        false
+    }
+
+    /// Moves idle drones that would stand too close to a pending pixel out of its way, so a
+    /// relocated drone can take it. Returns how many moved.
+    fn clear_pixels(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+        pixels: &[usize],
+    ) -> usize {
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let node = tree.node(frame);
+        let clearance = self.clearance();
+        let mut moved = 0;
+        for &p in pixels {
+            let q = node.frame.pixels()[p].position;
+            let mut blockers = Vec::new();
+            draft.grid.for_each_near(q, clearance, |u| {
+                if draft.plan.positions[u as usize].distance(q) < clearance
+                    && draft.is_free(u as usize, &parent_plan.positions)
                 {
-                    draft.move_to(wi, to, hold as f32, &parent_plan.positions);
-                    draft.own.set(wi, true);
-                    return true;
+                    blockers.push(u);
+                }
+            });
+            blockers.sort_unstable();
+            for u in blockers {
+                if self.dodge_with_pushes(parent_plan, draft, u, q, None, 1) {
+                    moved += 1;
                 }
             }
         }
-        false
+        moved
     }
 
     /// The first drone whose motion in a step comes within the clearance of `mv` (drone `v`'s
@@ -780,7 +910,12 @@ impl Spicomp {
         let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
         let t_frame = tree.time(frame);
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
-        let parent_positions = self.plan.get(parent).expect("parent planned").positions.clone();
+        let parent_positions = self
+            .plan
+            .get(parent)
+            .expect("parent planned")
+            .positions
+            .clone();
         // Every free drone's earliest free state: where, and from when it may move.
         let free: Vec<(u32, Vec3, f64)> = (0..self.drones)
             .filter(|&i| draft.is_free(i, &parent_positions))
@@ -837,8 +972,10 @@ impl Spicomp {
         served
     }
 
-    /// Tries straight-line relocations (even speed, late departure, early arrival) and returns
-    /// the first that is safe on the branch and in the branches it touches.
+    /// Tries relocation paths — through the transit plane (out of the parking or display
+    /// plane along its normal, across, and in along the normal), then straight lines (even
+    /// speed, late departure, early arrival) — and returns the first that is safe on the branch
+    /// and in the branches it touches.
     fn find_relocation(
         &self,
         tree: &FrameTree,
@@ -854,28 +991,91 @@ impl Spicomp {
     ) -> Option<Relocation> {
         let t_frame = tree.time(frame);
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
-        let flight = start.distance(target) as f64 / vmax;
-        let even = (ready, t_frame);
-        let late = ((t_frame - flight).max(ready), t_frame);
-        let early_arrival = {
-            let t = ready + flight;
-            let ticks_after = ((t - times[from_index]) / self.step - 1e-9).ceil();
-            (times[from_index] + ticks_after * self.step).min(t_frame)
+        let per_tick = vmax * self.step;
+        let next_tick = |t: f64| {
+            let k = ((t - times[from_index]) / self.step - 1e-9).ceil();
+            times[from_index] + k * self.step
         };
-        let early = (ready, early_arrival.max(ready));
-        for (depart, arrive) in [even, late, early] {
-            let relocation = Relocation {
-                drone,
-                start,
-                target,
-                depart,
-                arrive,
+        let mut candidates: Vec<Vec<(f64, Vec3)>> = Vec::new();
+        let lanes = self.params.transit.map_or(0, |t| t.lanes);
+        for lane in 0..lanes {
+            let transit = self.params.transit.expect("lanes imply a transit plane");
+            let n = transit.normal.normalize_or_zero();
+            let offset = transit.offset + lane as f32 * transit.lane_spacing;
+            let onto = |p: Vec3| p + n * (offset - p.dot(n));
+            let (a_foot, c_foot) = (onto(start), onto(target));
+            let ticks = |d: f32| (d as f64 / per_tick - 1e-9).ceil().max(0.0);
+            let (na, nc) = (
+                ticks(a_foot.distance(start)),
+                ticks(target.distance(c_foot)),
+            );
+            let across = c_foot - a_foot;
+            let toward = across.normalize_or_zero();
+            // The legs out of and into the planes round up to whole ticks; the slack carries
+            // the drone part of the way across ("diagonal"), or none of it ("square").
+            let slack = |legs: f64, depth: f32| {
+                let length = legs * per_tick;
+                ((length * length) as f32 - depth * depth).max(0.0).sqrt() * 0.95
             };
-            if self.relocation_is_safe(tree, frame, path, times, draft, from_index, &relocation) {
-                return Some(relocation);
+            let lateral = across.length();
+            let la = slack(na, a_foot.distance(start)).min(lateral / 2.0);
+            let lc = slack(nc, target.distance(c_foot)).min(lateral / 2.0);
+            for (shift_a, shift_c) in [(la, lc), (0.0, 0.0)] {
+                let a_end = a_foot + toward * shift_a;
+                let c_start = c_foot - toward * shift_c;
+                let nb = ticks(c_start.distance(a_end));
+                let depart_late = t_frame - (na + nb + nc) * self.step;
+                let depart_early = next_tick(ready);
+                if depart_early > depart_late + 1e-9 {
+                    continue;
+                }
+                // Like the paper's start delays: leave as late as possible, or earlier by whole
+                // ticks, so crossing traffic in the transit plane can be avoided in time.
+                let spare = ((depart_late - depart_early) / self.step).round() as u32;
+                let shifts = [0, 1, 2, spare / 2, spare];
+                let mut tried = Vec::new();
+                for shift in shifts.into_iter().filter(|&k| k <= spare) {
+                    if tried.contains(&shift) {
+                        continue;
+                    }
+                    tried.push(shift);
+                    let depart = depart_late - shift as f64 * self.step;
+                    let t_a = depart + na * self.step;
+                    let t_b = t_a + nb * self.step;
+                    candidates.push(waypoints(&[
+                        (ready, start),
+                        (depart, start),
+                        (t_a, a_end),
+                        (t_b, c_start),
+                        (t_frame - nc * self.step, c_start),
+                        (t_frame, target),
+                    ]));
+                }
             }
         }
-        None
+        let flight = start.distance(target) as f64 / vmax;
+        let straight = [
+            (ready, t_frame),
+            ((t_frame - flight).max(ready), t_frame),
+            (ready, next_tick(ready + flight).min(t_frame).max(ready)),
+        ];
+        for (depart, arrive) in straight {
+            candidates.push(waypoints(&[
+                (ready, start),
+                (depart, start),
+                (arrive, target),
+                (t_frame, target),
+            ]));
+        }
+        candidates
+            .into_iter()
+            .filter(|points| points.len() >= 2)
+            .map(|points| Relocation {
+                drone,
+                start,
+                points,
+            })
+            .find(|r| self.relocation_is_safe(tree, frame, path, times, draft, from_index, r))
     }
 
     fn relocation_is_safe(
@@ -1072,12 +1272,18 @@ impl Spicomp {
                     aux.grid.remove(now, drone);
                     aux.grid.insert(position, drone);
                 }
-                Undo::Own { frame, drone, was } => {
-                    self.aux.get_mut(&frame).expect("aux").own.set(drone as usize, was)
-                }
-                Undo::Subtree { frame, drone, was } => {
-                    self.aux.get_mut(&frame).expect("aux").subtree.set(drone as usize, was)
-                }
+                Undo::Own { frame, drone, was } => self
+                    .aux
+                    .get_mut(&frame)
+                    .expect("aux")
+                    .own
+                    .set(drone as usize, was),
+                Undo::Subtree { frame, drone, was } => self
+                    .aux
+                    .get_mut(&frame)
+                    .expect("aux")
+                    .subtree
+                    .set(drone as usize, was),
             }
         }
     }
@@ -1160,7 +1366,11 @@ impl Draft {
             self.grid.insert(to, i as u32);
         }
         self.plan.positions[i] = to;
-        self.plan.depart[i] = if to == parent_positions[i] { 0.0 } else { delay };
+        self.plan.depart[i] = if to == parent_positions[i] {
+            0.0
+        } else {
+            delay
+        };
     }
 
     /// Takes a hopper's pixel back and returns it to holding.
@@ -1182,7 +1392,11 @@ fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
 }
 
 /// Samples one candidate with probability proportional to `1 / (D + ε)`.
-fn sample_weighted(rng: &mut ChaCha8Rng, candidates: &[(u32, f32)], epsilon: f32) -> Option<(u32, f32)> {
+fn sample_weighted(
+    rng: &mut ChaCha8Rng,
+    candidates: &[(u32, f32)],
+    epsilon: f32,
+) -> Option<(u32, f32)> {
     if candidates.is_empty() {
         return None;
     }

@@ -6,8 +6,7 @@
 //! shows a pixel at the same place in the next frame (then it stays lit).
 
 use crate::model::{
-    DroneTrack, Frame, FrameId, FramePlan, FrameTree, NO_PIXEL, Rgb, Show, ShownFrame,
-    TrackedPixel,
+    DroneTrack, Frame, FrameId, FramePlan, FrameTree, NO_PIXEL, Rgb, Show, ShownFrame, TrackedPixel,
 };
 use crate::motion::Limits;
 
@@ -16,12 +15,20 @@ use crate::motion::Limits;
 pub struct FlightRecorder {
     show: Show,
     hold: f64,
+    tracking: Vec<(usize, TrackedPixel)>,
 }
 
 impl FlightRecorder {
     /// Starts a flight at the root frame `frame` shown by `plan` at tick `tick`. `hold` is how
     /// long a hopping pixel stays lit (seconds).
-    pub fn new(frame: &Frame, plan: &FramePlan, tick: u64, step: f64, limits: Limits, hold: f64) -> Self {
+    pub fn new(
+        frame: &Frame,
+        plan: &FramePlan,
+        tick: u64,
+        step: f64,
+        limits: Limits,
+        hold: f64,
+    ) -> Self {
         let t = tick as f64 * step;
         let drones = plan
             .positions
@@ -46,7 +53,14 @@ impl FlightRecorder {
                 }],
             },
             hold,
+            tracking: Vec::new(),
         }
+    }
+
+    /// The tracking specifications of the flown steps: `(index of the start frame in
+    /// show.frames, ω)`, for the verifier.
+    pub fn tracking(&self) -> &[(usize, TrackedPixel)] {
+        &self.tracking
     }
 
     /// The show flown so far.
@@ -80,7 +94,11 @@ impl FlightRecorder {
         let t0 = t1 - step;
         let mut tracked_start = vec![false; pplan.drone_count()];
         for w in tracking {
-            let d = cplan.drone_of.get(w.end as usize).copied().unwrap_or(u32::MAX);
+            let d = cplan
+                .drone_of
+                .get(w.end as usize)
+                .copied()
+                .unwrap_or(u32::MAX);
             if d != u32::MAX && pplan.pixel_of[d as usize] == w.start {
                 tracked_start[d as usize] = true;
             }
@@ -98,11 +116,16 @@ impl FlightRecorder {
             let lit_before = pplan.pixel_of[i] != NO_PIXEL;
             let stays = from == to && cplan.pixel_of[i] != NO_PIXEL;
             if lit_before && !tracked_start[i] && !stays {
-                track.set_light(t0 + self.hold.min(step), Rgb::BLACK);
+                // A hopping pixel stays lit while its drone holds still, at most the hold time.
+                let still = if from != to { delay } else { step };
+                track.set_light(t0 + self.hold.min(still).min(step), Rgb::BLACK);
             }
             track.set_light(t1, pixel_color(cframe, cplan, i));
         }
         let _ = pframe;
+        let from_index = self.show.frames.len() - 1;
+        self.tracking
+            .extend(tracking.iter().map(|&w| (from_index, w)));
         self.show.frames.push(ShownFrame {
             tick: child_tick,
             t: t1,

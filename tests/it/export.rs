@@ -463,6 +463,54 @@ fn takeoff_and_landing_of_a_display_with_a_parking_layer_are_safe() {
 }
 
 #[test]
+fn the_complete_flight_passes_the_verifier() {
+    use swarmcade::model::{Pixel, ShownFrame};
+    use swarmcade::verify::{VerifyOptions, verify};
+    // The display (y = 0) lit white and shown as frames for 3 s; the parking layer dark.
+    let formation = wall(16, 10, 1.5, 80);
+    let drones: Vec<DroneTrack> = formation
+        .iter()
+        .map(|&p| {
+            let mut d = DroneTrack::default();
+            d.path.push(0.0, p).unwrap();
+            d.path.push(3.0, p).unwrap();
+            if p.y == 0.0 {
+                d.set_light(0.0, Rgb::WHITE);
+            }
+            d
+        })
+        .collect();
+    let lit: Vec<Pixel> = formation
+        .iter()
+        .filter(|p| p.y == 0.0)
+        .map(|&p| Pixel::new(p, Rgb::WHITE))
+        .collect();
+    let frames = (0..=30)
+        .map(|k| ShownFrame {
+            tick: k,
+            t: k as f64 * 0.1,
+            pixels: lit.clone(),
+        })
+        .collect();
+    let show = Show {
+        step: 0.1,
+        limits: Limits::default(),
+        drones,
+        frames,
+    };
+    assert!(verify(&show, &VerifyOptions::default()).is_clean());
+    let (flight, _) = with_takeoff_and_landing(&show, &FlightOptions::default()).unwrap();
+    let report = verify(&flight, &VerifyOptions::default());
+    assert!(
+        report.is_clean(),
+        "{}\n{}\n{:?}",
+        report.verdict_line(),
+        report.summary(),
+        &report.breaches[..report.breaches.len().min(5)]
+    );
+}
+
+#[test]
 fn takeoff_is_safe_for_stacked_and_irregular_formations() {
     // Columns of drones straight above each other, a tight diagonal lattice and random points
     // (kept at least the safe distance apart).

@@ -4,7 +4,7 @@ mod controller;
 mod export;
 mod games;
 mod planner;
+mod reliability;
 #[cfg(feature = "render")]
 mod render;
-mod reliability;
 mod verify;

@@ -1,0 +1,17 @@
+//! The demo games. Each file is one game written only against swarmcade's public API, as an
+//! outside author would; this module only lists them.
+
+pub mod shapes;
+
+use std::sync::Arc;
+use swarmcade::game::Game;
+
+/// Every game, in the order `swarmcade games` lists them.
+pub fn all() -> Vec<Arc<dyn Game>> {
+    vec![Arc::new(shapes::Shapes::default())]
+}
+
+/// The game called `name`, if there is one.
+pub fn by_name(name: &str) -> Option<Arc<dyn Game>> {
+    all().into_iter().find(|g| g.name() == name)
+}

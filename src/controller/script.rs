@@ -1,0 +1,179 @@
+//! Input scripts (`TICK OPTION` per line) and the drivers that feed a headless engine.
+
+use super::{Engine, TickReport};
+use std::path::Path;
+use thiserror::Error;
+
+/// Why an input script could not be read.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ScriptError {
+    /// The file could not be read.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        message: String,
+    },
+    /// A line is not `TICK OPTION`.
+    #[error("{path}:{line}: {message} (expected `TICK OPTION`, e.g. `30 fire`)")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Timed presses: at tick `tick` the player chooses `option`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct InputScript {
+    /// `(tick, option label)` in file order.
+    pub presses: Vec<(u64, String)>,
+}
+
+impl InputScript {
+    /// Parses `TICK OPTION` lines; blank lines and `#` comments are ignored. Ticks must not
+    /// decrease. `origin` names the source in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<InputScript, ScriptError> {
+        let mut presses: Vec<(u64, String)> = Vec::new();
+        for (i, raw) in text.lines().enumerate() {
+            let syntax = |message: String| ScriptError::Syntax {
+                path: origin.to_string(),
+                line: i + 1,
+                message,
+            };
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let (tick, option) = line
+                .split_once(char::is_whitespace)
+                .ok_or_else(|| syntax(format!("`{line}` has no option after the tick")))?;
+            let tick: u64 = tick
+                .parse()
+                .map_err(|_| syntax(format!("`{tick}` is not a tick number")))?;
+            let option = option.trim();
+            if let Some(&(last, _)) = presses.last()
+                && tick < last
+            {
+                return Err(syntax(format!("tick {tick} comes after tick {last}")));
+            }
+            presses.push((tick, option.to_string()));
+        }
+        Ok(InputScript { presses })
+    }
+
+    /// Reads and parses a script file.
+    pub fn read(path: &Path) -> Result<InputScript, ScriptError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScriptError::Io {
+            path: origin.clone(),
+            message: e.to_string(),
+        })?;
+        InputScript::parse(&text, &origin)
+    }
+
+    /// Checks every option is one the game offers; the error names the line.
+    pub fn check_options(&self, valid: &[&str], origin: &str) -> Result<(), ScriptError> {
+        for (i, (_, option)) in self.presses.iter().enumerate() {
+            if !valid.contains(&option.as_str()) {
+                return Err(ScriptError::Syntax {
+                    path: origin.to_string(),
+                    line: i + 1,
+                    message: format!(
+                        "`{option}` is not an option of this game (options: {})",
+                        valid.join(", ")
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Who plays a headless game.
+#[derive(Clone, Debug)]
+pub enum Driver {
+    /// Nobody: every decision takes its default.
+    Idle,
+    /// A script of timed presses.
+    Script(InputScript),
+    /// The game's autoplay bot, seeded: it presses at random moments, as a person would.
+    Autoplay(u64),
+}
+
+impl Driver {
+    /// Presses whatever is due before tick `tick` is executed.
+    pub fn before_tick(&mut self, engine: &mut Engine, tick: u64) {
+        match self {
+            Driver::Idle => {}
+            Driver::Script(script) => {
+                for (t, option) in &script.presses {
+                    if *t == tick {
+                        engine.press(option);
+                    }
+                }
+            }
+            Driver::Autoplay(state) => {
+                let roll = splitmix(state);
+                // About one press in two and a half ticks: a player reacting at random moments.
+                if roll % 5 < 2
+                    && let Some(option) = engine.autoplay_choice(splitmix(state))
+                {
+                    engine.press(option);
+                }
+            }
+        }
+    }
+}
+
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Plays `ticks` ticks headless, calling `each` after every tick.
+pub fn run_headless(
+    engine: &mut Engine,
+    driver: &mut Driver,
+    ticks: u64,
+    mut each: impl FnMut(&Engine, &TickReport),
+) {
+    for _ in 0..ticks {
+        if engine.is_over() {
+            break;
+        }
+        let tick = engine.current_tick();
+        driver.before_tick(engine, tick);
+        let report = engine.tick();
+        each(engine, &report);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_lines_and_comments() {
+        let s = InputScript::parse("# demo\n10 fire\n\n12  left  # turn\n", "x").unwrap();
+        assert_eq!(s.presses, vec![(10, "fire".into()), (12, "left".into())]);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = InputScript::parse("1 fire\nabc fire\n", "in.txt").unwrap_err();
+        assert!(e.to_string().starts_with("in.txt:2:"), "{e}");
+        let e = InputScript::parse("5 fire\n3 fire\n", "in.txt").unwrap_err();
+        assert!(e.to_string().contains("in.txt:2"));
+        let e = InputScript::parse("7\n", "in.txt").unwrap_err();
+        assert!(e.to_string().contains("no option"));
+    }
+}

@@ -1,0 +1,187 @@
+use super::world::{Motion, World};
+use crate::model::{Frame, FrameError, Pixel, TrackedPixel};
+use crate::motion::{Limits, SpatialHash};
+use glam::{Vec2, Vec3};
+use rustc_hash::FxHashMap;
+
+/// Where and how large the display in the sky is.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct CanvasConfig {
+    /// Distance between neighbouring canvas cells, metres. The default, √2 × the safe
+    /// distance, lets synchronised straight-line transitions between grid positions run
+    /// without conflicts (CAPT).
+    pub spacing: f32,
+    /// Height of the bottom row above the ground, metres.
+    pub bottom: f32,
+    /// Distance from the audience to the display plane, metres (the audience stands at
+    /// `y = -audience_distance`, looking along +y; the display is the plane y = 0).
+    pub audience_distance: f32,
+    /// Distance behind the display of the transit plane, where hidden drones travel sideways,
+    /// metres. At least the safe distance, so nothing crossing there brushes the display.
+    pub transit_gap: f32,
+    /// Number of transit planes, one transit gap apart; the parking plane is one gap behind
+    /// the last.
+    pub transit_lanes: u32,
+    /// Depth of the parking volume behind the transit plane where hidden drones start, metres
+    /// (0: a single plane, which lets a drone leave it straight back without passing others).
+    pub parking_depth: f32,
+}
+
+impl CanvasConfig {
+    /// Defaults for the given limits.
+    pub fn for_limits(limits: &Limits) -> CanvasConfig {
+        CanvasConfig {
+            spacing: limits.safe_distance * std::f32::consts::SQRT_2,
+            bottom: 20.0,
+            audience_distance: 120.0,
+            transit_gap: 1.035 * limits.safe_distance,
+            transit_lanes: 1,
+            parking_depth: 0.0,
+        }
+    }
+}
+
+/// The key of a frame pixel: which entity's which sprite pixel it is, and whether it tracks.
+pub(crate) type PixelKey = (u32, u32, bool);
+
+/// Maps world cells to positions in the sky and rasterises worlds into frames.
+#[derive(Clone, Debug)]
+pub struct SkyCanvas {
+    config: CanvasConfig,
+    columns: u32,
+    rows: u32,
+    safe_distance: f32,
+}
+
+impl SkyCanvas {
+    /// A canvas of `columns × rows` cells. The spacing must be at least the safe distance.
+    pub fn new(columns: u32, rows: u32, config: CanvasConfig, limits: &Limits) -> SkyCanvas {
+        SkyCanvas {
+            config,
+            columns,
+            rows,
+            safe_distance: limits.safe_distance,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &CanvasConfig {
+        &self.config
+    }
+
+    /// Size in cells.
+    pub fn size(&self) -> (u32, u32) {
+        (self.columns, self.rows)
+    }
+
+    /// The sky position of a canvas cell coordinate (x right, y up), centred on x = 0.
+    pub fn to_sky(&self, cell: Vec2) -> Vec3 {
+        let s = self.config.spacing;
+        let x0 = -((self.columns as f32 - 1.0) / 2.0) * s;
+        Vec3::new(x0 + cell.x * s, 0.0, self.config.bottom + cell.y * s)
+    }
+
+    /// Corners of the display rectangle in the sky.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let lo = self.to_sky(Vec2::ZERO);
+        let hi = self.to_sky(Vec2::new(self.columns as f32 - 1.0, self.rows as f32 - 1.0));
+        (lo, hi)
+    }
+
+    /// The parking volume behind the transit planes, one transit gap further back.
+    pub fn parking(&self) -> (Vec3, Vec3) {
+        let (lo, hi) = self.bounds();
+        let near = (self.config.transit_lanes as f32 + 1.0) * self.config.transit_gap;
+        // A margin around the display, so pixels at its edges have hidden drones on all sides.
+        let margin = 3.0 * self.config.spacing;
+        let floor = (lo.z - margin).max(self.safe_distance * 2.0);
+        (
+            Vec3::new(lo.x - margin, near, floor),
+            Vec3::new(
+                hi.x + margin,
+                near + self.config.parking_depth,
+                hi.z + margin,
+            ),
+        )
+    }
+
+    /// The transit plane's offset along +y.
+    pub fn transit_offset(&self) -> f32 {
+        self.config.transit_gap
+    }
+
+    /// Rasterises a world: every sprite pixel on the canvas becomes a frame pixel. Higher
+    /// layers are drawn first; a pixel that would come closer than the safe distance to one
+    /// already drawn is hidden behind it. Hopping sprites snap to whole cells.
+    pub(crate) fn rasterize(&self, world: &World) -> Result<(Frame, Vec<PixelKey>), FrameError> {
+        let mut order: Vec<usize> = (0..world.entities().len()).collect();
+        order.sort_by_key(|&i| {
+            let e = &world.entities()[i];
+            (-e.layer, e.id)
+        });
+        let mut grid = SpatialHash::new(self.safe_distance);
+        let mut pixels: Vec<Pixel> = Vec::new();
+        let mut keys = Vec::new();
+        let (w, h) = (self.columns as f32, self.rows as f32);
+        for i in order {
+            let e = &world.entities()[i];
+            let origin = match e.motion {
+                Motion::Tracked => e.position,
+                Motion::Hopping => e.position.round(),
+            };
+            for (k, p) in e.sprite.pixels.iter().enumerate() {
+                let cell = origin + Vec2::new(p.dx as f32, p.dy as f32);
+                if cell.x < -0.01 || cell.y < -0.01 || cell.x > w - 0.99 || cell.y > h - 0.99 {
+                    continue;
+                }
+                if p.color.is_dark() {
+                    continue;
+                }
+                let at = self.to_sky(cell);
+                let mut hidden = false;
+                grid.for_each_near(at, self.safe_distance, |j| {
+                    hidden |= pixels[j as usize].position.distance(at) < self.safe_distance;
+                });
+                if hidden {
+                    continue;
+                }
+                grid.insert(at, pixels.len() as u32);
+                pixels.push(Pixel::new(at, p.color));
+                keys.push((e.id.0, k as u32, e.motion == Motion::Tracked));
+            }
+        }
+        Ok((Frame::new(pixels, self.safe_distance)?, keys))
+    }
+
+    /// The tracking specification Ω between two rasterised frames: each tracked sprite pixel
+    /// present in both, moving at most `reach` metres, keeps its drone.
+    pub(crate) fn tracking(
+        parent: (&Frame, &[PixelKey]),
+        child: (&Frame, &[PixelKey]),
+        reach: f32,
+    ) -> Vec<TrackedPixel> {
+        let index: FxHashMap<(u32, u32), u32> = parent
+            .1
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.2)
+            .map(|(i, k)| ((k.0, k.1), i as u32))
+            .collect();
+        child
+            .1
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.2)
+            .filter_map(|(j, k)| {
+                let &i = index.get(&(k.0, k.1))?;
+                let d = parent.0.pixels()[i as usize]
+                    .position
+                    .distance(child.0.pixels()[j].position);
+                (d <= reach).then_some(TrackedPixel {
+                    start: i,
+                    end: j as u32,
+                })
+            })
+            .collect()
+    }
+}
