@@ -1,4 +1,4 @@
-//! `swarmcade games`.
+//! `swarmcade games`: the games, one per line.
 
 use std::process::ExitCode;
 
@@ -6,7 +6,10 @@ use std::process::ExitCode;
 #[derive(clap::Args, Debug)]
 pub struct Args {}
 
-/// Runs `swarmcade games`.
+/// Runs `swarmcade games`: each game's name, then a one-line description.
 pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`swarmcade games` is not built yet")
+    for game in crate::games::all() {
+        println!("{:<10} {}", game.name(), game.description());
+    }
+    Ok(ExitCode::SUCCESS)
 }

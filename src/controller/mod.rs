@@ -649,21 +649,38 @@ impl Engine {
         }
     }
 
-    /// The buffer ran dry: the swarm holds the current formation for one tick, and every
-    /// buffered frame is shown one tick later.
+    /// The buffer ran dry: the swarm holds the current formation, and the frame tree is pushed
+    /// back by a few held copies of the current frame, so the planner gets that much more time
+    /// to reach the frames it could not plan.
     fn hold(&mut self) {
         let root = self.tree.root();
-        let node = self.tree.node(root);
         let plan = self.planner.frame_plan(root).expect("root planned").clone();
         let held = FramePlan {
             depart: vec![0.0; plan.drone_count()],
             ..plan.clone()
         };
-        let frame: Frame = node.frame.clone();
-        let tick = node.tick + 1;
-        self.recorder
-            .record_step((&frame, &plan), (&frame, &held), tick, &[]);
-        self.tree.shift_ticks(1);
+        let copies = (self.config.buffer_depth / 2).clamp(1, 6);
+        let chain = self
+            .tree
+            .insert_hold_chain(root, copies)
+            .expect("the root is in the tree");
+        let world = self.worlds[&root].clone();
+        for &f in &chain {
+            self.worlds.insert(f, world.clone());
+        }
+        let first = chain[0];
+        self.planner.set_frame_plan(first, held);
+        let frame: Frame = self.tree.node(root).frame.clone();
+        let node = self.tree.node(first);
+        self.recorder.record_step(
+            (&frame, &plan),
+            (&node.frame, self.planner.frame_plan(first).expect("set")),
+            node.tick,
+            &node.tracking,
+        );
+        if let Ok(removed) = self.tree.advance_root(first) {
+            self.forget(&removed);
+        }
     }
 
     /// Extends every leaf to the buffer depth, branching at decision frames.

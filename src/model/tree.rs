@@ -430,13 +430,54 @@ impl FrameTree {
         Ok(removed)
     }
 
-    /// Delays every frame by `ticks` (the show paused while the buffer held).
-    pub fn shift_ticks(&mut self, ticks: u64) {
-        for slot in &mut self.slots {
-            if let Some(node) = slot.node.as_mut() {
-                node.tick += ticks;
+    /// Inserts `count` copies of `frame` right below it, each one tick later and keeping every
+    /// pixel on its drone; `frame`'s children (and decision) move below the last copy and their
+    /// subtrees are shown `count` ticks later. This is how the show pauses on a frame while the
+    /// planner catches up. Returns the copies, first to last.
+    pub fn insert_hold_chain(
+        &mut self,
+        frame: FrameId,
+        count: u32,
+    ) -> Result<Vec<FrameId>, TreeError> {
+        let node = self.get_mut(frame)?;
+        let children = std::mem::take(&mut node.children);
+        let decision = node.decision.take();
+        let copy = node.frame.clone();
+        let tick = node.tick;
+        let mut stack = children.clone();
+        while let Some(f) = stack.pop() {
+            if let Ok(n) = self.get_mut(f) {
+                n.tick += count as u64;
+                stack.extend(n.children.iter().copied());
             }
         }
+        let identity: Vec<TrackedPixel> = (0..copy.len() as u32)
+            .map(|i| TrackedPixel { start: i, end: i })
+            .collect();
+        let mut chain = Vec::with_capacity(count as usize);
+        let mut parent = frame;
+        for k in 0..count {
+            let id = self.alloc(FrameNode {
+                frame: copy.clone(),
+                tick: tick + k as u64 + 1,
+                tracking: identity.clone(),
+                decision: None,
+                parent: Some(parent),
+                children: Vec::new(),
+            });
+            self.get_mut(parent)?.children.push(id);
+            chain.push(id);
+            parent = id;
+        }
+        for &c in &children {
+            if let Ok(n) = self.get_mut(c) {
+                n.parent = Some(parent);
+            }
+        }
+        let last = self.get_mut(parent)?;
+        last.children = children;
+        last.decision = decision;
+        Ok(chain)
     }
 
     /// Live children of `id` (at a decision frame after [`FrameTree::decide`], only the kept one).
@@ -612,6 +653,19 @@ mod tests {
         t.advance_root(a).unwrap();
         assert_eq!(t.root(), a);
         assert_eq!(t.len(), 1);
+    }
+
+    #[test]
+    fn hold_chain_delays_the_subtree() {
+        let (mut t, root, a, b) = tree_with_decision();
+        let c = t.add_child(a, Frame::empty(), vec![]).unwrap();
+        let chain = t.insert_hold_chain(root, 3).unwrap();
+        assert_eq!(chain.len(), 3);
+        assert_eq!(t.node(root).children(), &[chain[0]]);
+        assert_eq!(t.next(chain[2], 1), Some(b));
+        assert_eq!(t.node(a).tick, 4);
+        assert_eq!(t.node(c).tick, 5);
+        assert_eq!(t.node(a).parent(), Some(chain[2]));
     }
 
     #[test]

@@ -79,7 +79,7 @@ impl Default for PlannerParams {
             backward_search: true,
             epsilon: 0.05,
             hold_fraction: 0.6,
-            reach_margin: 0.98,
+            reach_margin: 0.995,
             clearance_margin: 0.01,
             max_backtracks: 64,
             relocation_candidates: 12,

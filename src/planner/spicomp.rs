@@ -224,6 +224,14 @@ impl Spicomp {
         self.plan.get(frame)
     }
 
+    /// Sets the plan of `frame` directly (the controller uses this for a frame it holds still:
+    /// a copy of the root shown by the same formation).
+    pub fn set_frame_plan(&mut self, frame: FrameId, plan: FramePlan) {
+        let aux = self.aux_for(&plan, None);
+        self.plan.insert(frame, plan);
+        self.aux.insert(frame, aux);
+    }
+
     /// Drops the plans of frames removed from the tree (Algorithm 1, lines 11 and 13).
     pub fn forget(&mut self, removed: &[FrameId]) {
         for &f in removed {
@@ -290,12 +298,12 @@ impl Spicomp {
         let mut report = PlanReport::default();
         let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
         let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
+        // Frames given up on in this call: their subtrees wait for the next call, while the rest
+        // of the tree is still planned.
+        let mut given_up: FxHashSet<FrameId> = FxHashSet::default();
+        let mut first_error = None;
         loop {
-            let Some(frame) = tree
-                .depth_first()
-                .into_iter()
-                .find(|&f| !self.plan.contains(f))
-            else {
+            let Some(frame) = self.next_unplanned(tree, &given_up) else {
                 break;
             };
             if let Some(budget) = self.params.time_budget
@@ -311,6 +319,7 @@ impl Spicomp {
                     planned_here.insert(frame);
                     report.planned_frames += 1;
                 }
+                Err(error @ PlanError::OutOfTime { .. }) => return Err(error),
                 Err(error) => {
                     let target = self.backtrack_target(tree, frame, &planned_here, &backtracked);
                     match target {
@@ -320,13 +329,35 @@ impl Spicomp {
                             self.unplan_subtree(tree, target);
                             self.refresh_subtree_bits(tree);
                         }
-                        _ => return Err(error),
+                        _ => {
+                            given_up.insert(frame);
+                            first_error.get_or_insert(error);
+                        }
                     }
                 }
             }
         }
         report.elapsed = start.elapsed();
-        Ok(report)
+        match first_error {
+            Some(error) => Err(error),
+            None => Ok(report),
+        }
+    }
+
+    /// The first unplanned frame in depth-first order outside the subtrees given up on.
+    fn next_unplanned(&self, tree: &FrameTree, given_up: &FxHashSet<FrameId>) -> Option<FrameId> {
+        let mut stack = vec![tree.root()];
+        while let Some(f) = stack.pop() {
+            if given_up.contains(&f) {
+                continue;
+            }
+            if !self.plan.contains(f) {
+                return Some(f);
+            }
+            let children: Vec<FrameId> = tree.live_children(f).collect();
+            stack.extend(children.into_iter().rev());
+        }
+        None
     }
 
     /// Frames of `tree` without a plan.
@@ -733,9 +764,6 @@ impl Spicomp {
         };
         let directions = [
             away,
-            (away + normal).normalize_or_zero(),
-            (away * 0.5 + normal).normalize_or_zero(),
-            normal,
             a,
             -a,
             b,
@@ -744,6 +772,9 @@ impl Spicomp {
             (a - b).normalize(),
             (b - a).normalize(),
             -(a + b).normalize(),
+            // Last resorts, out of the plane: such a drone blocks the transit lanes for a while.
+            (away + normal).normalize_or_zero(),
+            normal,
         ];
         let mut blocker = None;
         // A drone holding a hopping pixel lit may cut the hold short (the pixel then shows for
@@ -1119,23 +1150,23 @@ impl Spicomp {
         {
             return false;
         }
-        // Branches hanging off the path after the earliest free frame: the drone now holds
-        // where the relocation has brought it at the branch point.
+        // Branches hanging off the path after the earliest free frame: the drone was idle there;
+        // it now flies the same relocation in them too and then waits at the target, where those
+        // branches often need a drone as well (the same pixel in a sibling branch).
         let mut safe = true;
-        self.for_each_off_path(tree, frame, path, from_index, |g, j| {
+        self.for_each_off_path(tree, frame, path, from_index, |g, _| {
             if !safe {
                 return;
             }
-            let hold_at = r.at(times[j]);
             let plan_g = self.plan.get(g).expect("planned");
             let parent_of_g = tree.node(g).parent().expect("off-path frames have parents");
             let parent_positions = &self.plan.get(parent_of_g).expect("planned").positions;
             let idle_before = plan_g.positions[r.drone as usize] == r.start
                 && parent_positions[r.drone as usize] == r.start;
-            let hold = DelayedMove::hold(hold_at);
+            let mv = r.step_move(tree.time(g) - step, step);
             if !idle_before
                 || self
-                    .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &hold)
+                    .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
                     .is_some()
             {
                 safe = false;
@@ -1187,12 +1218,15 @@ impl Spicomp {
                 self.mark_active(tree, path[j], r.drone);
             }
         }
-        let mut holds = Vec::new();
-        self.for_each_off_path(tree, frame, path, from_index, |g, j| {
-            holds.push((g, r.at(times[j])));
+        let mut shared = Vec::new();
+        self.for_each_off_path(tree, frame, path, from_index, |g, _| {
+            shared.push((g, r.step_move(tree.time(g) - self.step, self.step)));
         });
-        for (g, at) in holds {
-            self.write_motion(g, r.drone, at, 0.0);
+        for (g, mv) in shared {
+            self.write_motion(g, r.drone, mv.to, mv.delay);
+            if mv.from != mv.to {
+                self.mark_active(tree, g, r.drone);
+            }
         }
         let parent_positions = &self
             .plan
