@@ -16,9 +16,9 @@ use swarmcade::model::Rgb;
 /// Cells of canvas each shape circles in.
 const LANE: u32 = 10;
 /// Bullet life in ticks.
-const BULLET_TICKS: u32 = 8;
+const BULLET_TICKS: u32 = 6;
 /// Bullets a shape may have in flight.
-const BULLETS_PER_SHAPE: usize = 2;
+const BULLETS_PER_SHAPE: usize = 1;
 /// Pixels a shape with its bullets needs, for sizing the scene to a pixel budget.
 const PIXELS_PER_SHAPE: usize = 24;
 
@@ -115,7 +115,7 @@ impl Shapes {
         let (_, top) = shape.bounds();
         let x = (shape.bounds().0.x + shape.bounds().1.x) / 2.0;
         let color = shape.sprite.pixels[0].color;
-        let sprite = Arc::new(Sprite::from_rows(&["#", "#"], |_| color));
+        let sprite = Arc::new(Sprite::dot(color));
         let mut bullet = Entity::new(
             Tag::Bullet,
             Vec2::new(x.round(), top.y + 1.0),
