@@ -6,12 +6,26 @@ mod common;
 mod experiment;
 mod export;
 mod games;
+#[cfg(feature = "render")]
 mod play;
+#[cfg(not(feature = "render"))]
+#[path = "no_render.rs"]
+mod play;
+#[cfg(feature = "render")]
+mod record;
+#[cfg(not(feature = "render"))]
+#[path = "no_render.rs"]
 mod record;
 mod run;
+#[cfg(feature = "render")]
+mod screenshot;
+#[cfg(not(feature = "render"))]
+#[path = "no_render.rs"]
 mod screenshot;
 mod sequence;
 mod tree;
+#[cfg(feature = "render")]
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -1,12 +1,138 @@
-//! `swarmcade play`.
+//! `swarmcade play`: a game in a window, driven by the keyboard, the engine ticking in real
+//! time and the renderer drawing every drone where its trajectory has it at that instant.
 
+use super::common::{EngineArgs, SwarmArgs, build_engine, find_game, percentiles};
+use super::view::view_bounds;
+use glam::Vec3;
 use std::process::ExitCode;
+use std::sync::Arc;
+use swarmcade::controller::Engine;
+use swarmcade::game::Game;
+use swarmcade::render::{DroneVisual, RenderOptions, WindowApp, run_window, sample_show};
 
 /// Options of `swarmcade play`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// The game (see `swarmcade games`).
+    pub game: String,
+    #[command(flatten)]
+    swarm: SwarmArgs,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+/// The running game as the window sees it.
+struct PlayApp {
+    game: Arc<dyn Game>,
+    swarm: SwarmArgs,
+    engine_args: EngineArgs,
+    engine: Engine,
+    /// Show time at the last call, and the wall-clock time it corresponds to.
+    show_time: f64,
+    last_now: Option<f64>,
+    paused: bool,
+    drones: Vec<DroneVisual>,
+}
+
+impl PlayApp {
+    fn restart(&mut self) {
+        if let Ok(engine) = build_engine(self.game.clone(), &self.swarm, &self.engine_args, 600) {
+            self.engine = engine;
+            self.show_time = 0.0;
+        }
+    }
+}
+
+impl WindowApp for PlayApp {
+    fn title(&self) -> String {
+        format!("swarmcade — {}", self.game.title())
+    }
+
+    fn scene(&mut self, now: f64) -> (Vec<DroneVisual>, Vec<String>) {
+        let dt = self
+            .last_now
+            .map_or(0.0, |last| (now - last).clamp(0.0, 0.25));
+        self.last_now = Some(now);
+        if !self.paused {
+            self.show_time += dt;
+        }
+        let step = self.engine.config().step;
+        // Keep the flight one step ahead of the clock, so the step being drawn is planned.
+        while !self.paused
+            && !self.engine.is_over()
+            && self.engine.current_tick() as f64 * step <= self.show_time
+        {
+            self.engine.tick();
+        }
+        sample_show(self.engine.show(), self.show_time, &mut self.drones);
+        let stats = self.engine.stats();
+        let (median, p99, _) = percentiles(&stats.planning_ms);
+        let last = stats.planning_ms.last().copied().unwrap_or(0.0);
+        let (latency, _, _) = percentiles(&stats.latencies);
+        let mut lines = vec![
+            format!(
+                "{}  score {}",
+                self.game.title(),
+                self.engine.current_world().score
+            ),
+            format!("planning {last:.1} ms (median {median:.1}, p99 {p99:.1})"),
+            format!(
+                "misses {}  held ticks {}  tree {} frames",
+                stats.misses,
+                stats.pauses,
+                self.engine.tree().len()
+            ),
+            format!(
+                "hidden drones {}  input latency {latency:.2} s",
+                stats.hidden_drones.last().copied().unwrap_or(0)
+            ),
+        ];
+        let keys: Vec<String> = self
+            .game
+            .key_bindings()
+            .iter()
+            .map(|b| format!("{} {}", b.key, b.option))
+            .collect();
+        lines.push(format!("keys: {}  P pause  R restart", keys.join("  ")));
+        if self.paused {
+            lines.push("paused".into());
+        }
+        (self.drones.clone(), lines)
+    }
+
+    fn key(&mut self, key: &str) {
+        match key {
+            "P" => self.paused = !self.paused,
+            "R" => self.restart(),
+            _ => {
+                let at = self.show_time;
+                self.engine.press_key(key, at);
+            }
+        }
+    }
+
+    fn bounds(&self) -> (Vec3, Vec3) {
+        view_bounds(&self.engine)
+    }
+}
 
 /// Runs `swarmcade play`.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`swarmcade play` is not built yet")
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    if !swarmcade::render::display_available() {
+        anyhow::bail!(swarmcade::render::RenderError::NoDisplay);
+    }
+    let game = find_game(&args.game)?;
+    let engine = build_engine(game.clone(), &args.swarm, &args.engine, 600)?;
+    let app = PlayApp {
+        game,
+        swarm: args.swarm,
+        engine_args: args.engine,
+        engine,
+        show_time: 0.0,
+        last_now: None,
+        paused: false,
+        drones: Vec::new(),
+    };
+    run_window(Box::new(app), RenderOptions::default())?;
+    Ok(ExitCode::SUCCESS)
 }
