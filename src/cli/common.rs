@@ -86,6 +86,73 @@ impl InputArgs {
     }
 }
 
+/// Drone failures to inject: `--fail "TICK:COUNT[,TICK:COUNT…]"`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct FailArgs {
+    /// Lose drones mid-show: at tick TICK, COUNT random drones (lit or dark) stop and hold
+    /// where they are, e.g. `--fail 100:5,400:20`.
+    #[arg(long, value_parser = parse_failures)]
+    pub fail: Option<Failures>,
+}
+
+/// Parsed `--fail` schedule: `(tick, drones)` pairs.
+#[derive(Debug, Clone, Default)]
+pub struct Failures(pub Vec<(u64, usize)>);
+
+impl FailArgs {
+    /// The failures due at `tick`, if any.
+    pub fn due(&self, tick: u64) -> usize {
+        self.fail
+            .iter()
+            .flat_map(|f| f.0.iter())
+            .filter(|(t, _)| *t == tick)
+            .map(|(_, n)| n)
+            .sum()
+    }
+}
+
+fn parse_failures(text: &str) -> Result<Failures, String> {
+    text.split(',')
+        .map(|item| {
+            let (tick, count) = item
+                .trim()
+                .split_once(':')
+                .ok_or_else(|| format!("`{item}` is not TICK:COUNT, e.g. 100:5"))?;
+            let tick = tick
+                .parse()
+                .map_err(|_| format!("`{tick}` in `{item}` is not a tick number"))?;
+            let count = count
+                .parse()
+                .map_err(|_| format!("`{count}` in `{item}` is not a drone count"))?;
+            Ok((tick, count))
+        })
+        .collect::<Result<Vec<_>, String>>()
+        .map(Failures)
+}
+
+/// Plays `ticks` ticks headless, injecting failures when due; `each` runs after every tick.
+pub fn play_with_failures(
+    engine: &mut Engine,
+    driver: &mut Driver,
+    failures: &FailArgs,
+    ticks: u64,
+    mut each: impl FnMut(&Engine, &swarmcade::controller::TickReport),
+) {
+    for _ in 0..ticks {
+        if engine.is_over() {
+            break;
+        }
+        let tick = engine.current_tick();
+        let due = failures.due(tick);
+        if due > 0 {
+            engine.fail_drones(due);
+        }
+        driver.before_tick(engine, tick);
+        let report = engine.tick();
+        each(engine, &report);
+    }
+}
+
 /// Finds a game by name, with the list of names when there is none.
 pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
     match crate::games::by_name(name) {

@@ -1,9 +1,11 @@
 //! `swarmcade run`: play a game headless and report planning figures and the verdict.
 
-use super::common::{EngineArgs, InputArgs, SwarmArgs, build_engine, find_game, percentiles};
+use super::common::{
+    EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, percentiles,
+    play_with_failures,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::controller::run_headless;
 use swarmcade::export::write_show;
 
 /// Options of `swarmcade run`.
@@ -23,6 +25,11 @@ pub struct Args {
     /// Write the flown show to this show file.
     #[arg(long)]
     export: Option<PathBuf>,
+    #[command(flatten)]
+    failures: FailArgs,
+    /// Also export the flown show to Skybrush (.skyc).
+    #[arg(long)]
+    skyc: Option<PathBuf>,
     /// Print every tick whose replan failed, and why.
     #[arg(long, short)]
     verbose: bool,
@@ -42,24 +49,30 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         args.ticks
     );
     let verbose = args.verbose;
-    run_headless(&mut engine, &mut driver, args.ticks, |_, tick| {
-        if verbose && (tick.missed || tick.paused) {
-            println!(
-                "tick {}: {:.1} ms{}{}",
-                tick.tick,
-                tick.planning.as_secs_f64() * 1e3,
-                if tick.paused {
-                    ", held (buffer dry)"
-                } else {
-                    ""
-                },
-                tick.error
-                    .as_deref()
-                    .map(|e| format!(", {e}"))
-                    .unwrap_or_default()
-            );
-        }
-    });
+    play_with_failures(
+        &mut engine,
+        &mut driver,
+        &args.failures,
+        args.ticks,
+        |_, tick| {
+            if verbose && (tick.missed || tick.paused) {
+                println!(
+                    "tick {}: {:.1} ms{}{}",
+                    tick.tick,
+                    tick.planning.as_secs_f64() * 1e3,
+                    if tick.paused {
+                        ", held (buffer dry)"
+                    } else {
+                        ""
+                    },
+                    tick.error
+                        .as_deref()
+                        .map(|e| format!(", {e}"))
+                        .unwrap_or_default()
+                );
+            }
+        },
+    );
     if let Some(why) = &engine.stats().last_refusal {
         println!("last step refused by the verifier: {why}");
     }
@@ -98,8 +111,48 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         write_show(&show, path)?;
         println!("wrote {}", path.display());
     }
-    for breach in report.breaches.iter().take(20) {
+    if let Some(path) = &args.skyc {
+        let (show, _) = engine.finished_show();
+        swarmcade::export::write_skyc(&show, path, &swarmcade::export::SkycOptions::default())?;
+        println!("wrote {}", path.display());
+    }
+    for (tick, lost) in &stats.failures {
+        println!(
+            "tick {tick}: lost {} drones ({})",
+            lost.len(),
+            lost.iter()
+                .map(|d| format!("d{d}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    if !stats.short_frames.is_empty() {
+        let list: Vec<String> = stats
+            .short_frames
+            .iter()
+            .map(|(t, n)| format!("{t}:{n}"))
+            .collect();
+        println!(
+            "frames short of pixels after failures (tick:missing): {}",
+            list.join(" ")
+        );
+    }
+    // Missing pixels at the reported short frames are expected; anything else is a breach.
+    let short: Vec<u64> = stats.short_frames.iter().map(|&(t, _)| t).collect();
+    let unexpected: Vec<_> = report
+        .breaches
+        .iter()
+        .filter(|b| !matches!(b, swarmcade::verify::Breach::MissingPixel { tick, .. } if short.contains(tick)))
+        .collect();
+    for breach in unexpected.iter().take(20) {
         println!("  {breach}");
+    }
+    if !short.is_empty() && unexpected.is_empty() {
+        println!(
+            "{} (all of them pixels missing at the reported short frames)",
+            report.verdict_line()
+        );
+        return Ok(ExitCode::SUCCESS);
     }
     println!("{}", report.verdict_line());
     Ok(if report.is_clean() {

@@ -226,6 +226,10 @@ pub struct EngineStats {
     pub max_pixels: usize,
     /// Why the verifier refused the last refused step.
     pub last_refusal: Option<String>,
+    /// Drones lost mid-show: `(tick, drones)` per failure.
+    pub failures: Vec<(u64, Vec<u32>)>,
+    /// Frames flown short of pixels (after a drone loss): `(tick, missing pixels)`.
+    pub short_frames: Vec<(u64, usize)>,
 }
 
 struct Pending {
@@ -437,6 +441,34 @@ impl Engine {
         self.tree.live_children(self.tree.root()).next().is_none()
     }
 
+    /// Loses `count` drones now (chosen at random with the engine's seed, lit or dark). A lost
+    /// drone holds where it is, dark, and the others keep clear of it from then on; the pixels
+    /// it carried are taken over as soon as another drone can reach them (until then the frames
+    /// go short, see [`EngineStats::short_frames`]). Returns the drones lost.
+    pub fn fail_drones(&mut self, count: usize) -> Vec<u32> {
+        let tick = self.current_tick();
+        let mut working: Vec<u32> = (0..self.planner.drone_count() as u32)
+            .filter(|&d| !self.planner.is_lost(d))
+            .collect();
+        let mut state = self.config.seed ^ tick.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0xfa11;
+        let mut lost = Vec::new();
+        for _ in 0..count.min(working.len()) {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let i = (state >> 33) as usize % working.len();
+            lost.push(working.swap_remove(i));
+        }
+        lost.sort_unstable();
+        let grace = tick + self.config.buffer_depth as u64 + 10;
+        self.planner.lose_drones(&self.tree, &lost, grace);
+        for &d in &lost {
+            self.recorder.mark_lost(d);
+        }
+        self.stats.failures.push((tick, lost.clone()));
+        lost
+    }
+
     /// Makes the next `ticks` replans fail (for testing that the show stays safe and resumes).
     pub fn force_planning_failures(&mut self, ticks: u32) {
         self.forced_failures = ticks;
@@ -605,6 +637,10 @@ impl Engine {
             tracking: next_node
                 .tracking
                 .iter()
+                .filter(|w| {
+                    let d = root_plan.drone_of[w.start as usize];
+                    d != crate::model::NO_DRONE && !self.planner.is_lost(d)
+                })
                 .map(|w| crate::verify::TrackingSpec {
                     from_tick_index: 0,
                     start_pixel: w.start,
@@ -614,7 +650,22 @@ impl Engine {
             ..VerifyOptions::default()
         };
         let report = verify(step.show(), &options);
-        if report.is_clean() {
+        // A frame planned short after a drone loss misses the pixels it has no drone for; that
+        // is expected (and reported), anything else is not.
+        let expected = |b: &crate::verify::Breach| match b {
+            crate::verify::Breach::MissingPixel {
+                frame_index: 1,
+                pixel,
+                ..
+            }
+            | crate::verify::Breach::WrongColor {
+                frame_index: 1,
+                pixel,
+                ..
+            } => next_plan.drone_of.get(*pixel) == Some(&crate::model::NO_DRONE),
+            _ => false,
+        };
+        if report.breaches.iter().all(expected) && report.breaches.len() == report.counts.total() {
             true
         } else {
             self.stats.rejected_steps += 1;
@@ -632,6 +683,13 @@ impl Engine {
     fn fly(&mut self, root: FrameId, next: FrameId) {
         let root_node = self.tree.node(root);
         let next_node = self.tree.node(next);
+        let missing = self
+            .planner
+            .frame_plan(next)
+            .map_or(0, |p| p.unassigned_pixels().count());
+        if missing > 0 {
+            self.stats.short_frames.push((next_node.tick, missing));
+        }
         self.recorder.record_step(
             (
                 &root_node.frame,
@@ -659,7 +717,17 @@ impl Engine {
             depart: vec![0.0; plan.drone_count()],
             ..plan.clone()
         };
-        let copies = (self.config.buffer_depth / 2).clamp(1, 6);
+        // Push the tree back unless the next frames are already held copies of this one.
+        let next_is_copy = self
+            .tree
+            .live_children(root)
+            .next()
+            .is_some_and(|c| self.tree.node(c).frame == self.tree.node(root).frame);
+        let copies = if next_is_copy {
+            1
+        } else {
+            (self.config.buffer_depth / 2).clamp(1, 6)
+        };
         let chain = self
             .tree
             .insert_hold_chain(root, copies)

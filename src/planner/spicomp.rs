@@ -94,6 +94,8 @@ struct Draft {
     tracked: BitSet,
     /// Drones given a hopping pixel by the forward search in this trial.
     hopper: BitSet,
+    /// Drones lost mid-show: they hold where they are and take no pixel.
+    lost: BitSet,
 }
 
 /// The SPICOMP planner, holding the contingency plan it maintains across calls.
@@ -107,6 +109,10 @@ pub struct Spicomp {
     aux: FxHashMap<FrameId, FrameAux>,
     rng: ChaCha8Rng,
     undo_log: Vec<Undo>,
+    /// Drones lost mid-show.
+    lost: BitSet,
+    /// Frames up to this tick may be planned short of pixels (after a drone loss).
+    short_until: Option<u64>,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -185,6 +191,8 @@ impl Spicomp {
             aux: FxHashMap::default(),
             rng,
             undo_log: Vec::new(),
+            lost: BitSet::new(drones),
+            short_until: None,
             params,
         };
         let root = tree.root();
@@ -230,6 +238,48 @@ impl Spicomp {
         let aux = self.aux_for(&plan, None);
         self.plan.insert(frame, plan);
         self.aux.insert(frame, aux);
+    }
+
+    /// Takes drones out of the show from the root frame on: each holds where it is at the
+    /// root's time, dark, and every frame planned with it moving or lit is planned again without
+    /// it. Until tick `short_until` frames may be planned short of pixels (the pixels a lost
+    /// drone carried, until another drone can reach them); later frames must be complete.
+    pub fn lose_drones(&mut self, tree: &FrameTree, drones: &[u32], short_until: u64) {
+        for &d in drones {
+            if (d as usize) < self.drones {
+                self.lost.set(d as usize, true);
+            }
+        }
+        self.short_until = Some(self.short_until.map_or(short_until, |s| s.max(short_until)));
+        let root = tree.root();
+        let Some(root_plan) = self.plan.get(root) else {
+            return;
+        };
+        let held: Vec<(u32, Vec3)> = drones
+            .iter()
+            .filter(|&&d| (d as usize) < self.drones)
+            .map(|&d| (d, root_plan.positions[d as usize]))
+            .collect();
+        // Re-plan from the first frame on each branch where a lost drone was not simply holding.
+        let mut stack: Vec<FrameId> = tree.live_children(root).collect();
+        while let Some(f) = stack.pop() {
+            let Some(plan) = self.plan.get(f) else {
+                continue;
+            };
+            let changed = held.iter().any(|&(d, at)| {
+                plan.positions[d as usize] != at || plan.pixel_of[d as usize] != NO_PIXEL
+            });
+            if changed {
+                self.unplan_subtree(tree, f);
+            } else {
+                stack.extend(tree.live_children(f));
+            }
+        }
+    }
+
+    /// Whether drone `d` has been lost.
+    pub fn is_lost(&self, d: u32) -> bool {
+        (d as usize) < self.drones && self.lost.get(d as usize)
     }
 
     /// Drops the plans of frames removed from the tree (Algorithm 1, lines 11 and 13).
@@ -425,7 +475,10 @@ impl Spicomp {
         }
         let path = tree.path_from_root(parent);
         let mut last_short = Vec::new();
-        for _trial in 1..=self.params.trial_max {
+        let may_be_short = self.short_until.is_some_and(|t| node.tick <= t);
+        for trial in 1..=self.params.trial_max {
+            // After a drone loss, a frame may go short rather than hold the show (second try on).
+            let accept_short = may_be_short && trial >= 2;
             report.trials += 1;
             let savepoint = self.undo_log.len();
             let counts = (
@@ -433,7 +486,7 @@ impl Spicomp {
                 report.relocations,
                 report.dodges,
             );
-            match self.try_frame(tree, frame, &path, report) {
+            match self.try_frame(tree, frame, &path, report, accept_short) {
                 Ok(draft) => {
                     self.commit(frame, &path, draft);
                     self.undo_log.clear();
@@ -470,6 +523,7 @@ impl Spicomp {
         frame: FrameId,
         path: &[FrameId],
         report: &mut PlanReport,
+        accept_short: bool,
     ) -> Result<Draft, TrialFailure> {
         let parent = *path.last().expect("path ends at the parent");
         let node = tree.node(frame);
@@ -480,6 +534,7 @@ impl Spicomp {
             own: BitSet::new(self.drones),
             tracked: BitSet::new(self.drones),
             hopper: BitSet::new(self.drones),
+            lost: self.lost.clone(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
         let mut pending: Vec<usize> = draft.plan.unassigned_pixels().collect();
@@ -500,7 +555,7 @@ impl Spicomp {
             report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
             pending = draft.plan.unassigned_pixels().collect();
         }
-        if pending.is_empty() {
+        if pending.is_empty() || accept_short {
             Ok(draft)
         } else {
             Err(TrialFailure::Short(pending))
@@ -521,8 +576,8 @@ impl Spicomp {
         for w in &node.tracking {
             let drone = parent_plan.drone_of[w.start as usize];
             let end = node.frame.pixels()[w.end as usize].position;
-            if drone == NO_DRONE {
-                continue; // the parent pixel has no drone: treat the end pixel as hopping
+            if drone == NO_DRONE || draft.lost.get(drone as usize) {
+                continue; // no (working) drone on the parent pixel: the end pixel hops
             }
             let distance = parent_plan.positions[drone as usize].distance(end);
             if distance > reach * 1.0001 {
@@ -744,7 +799,7 @@ impl Spicomp {
         depth: u32,
     ) -> bool {
         let wi = w as usize;
-        if draft.tracked.get(wi) || draft.plan.pixel_of[wi] != NO_PIXEL {
+        if draft.tracked.get(wi) || draft.plan.pixel_of[wi] != NO_PIXEL || draft.lost.get(wi) {
             return false;
         }
         let from = parent_plan.positions[wi];
@@ -1390,7 +1445,9 @@ impl Spicomp {
 impl Draft {
     /// Whether drone `i` is still unused in this frame (holding, dark, not tracked).
     fn is_free(&self, i: usize, parent_positions: &[Vec3]) -> bool {
-        self.plan.pixel_of[i] == NO_PIXEL && self.plan.positions[i] == parent_positions[i]
+        self.plan.pixel_of[i] == NO_PIXEL
+            && self.plan.positions[i] == parent_positions[i]
+            && !self.lost.get(i)
     }
 
     fn move_to(&mut self, i: usize, to: Vec3, delay: f32, parent_positions: &[Vec3]) {

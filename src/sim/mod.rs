@@ -16,6 +16,7 @@ pub struct FlightRecorder {
     show: Show,
     hold: f64,
     tracking: Vec<(usize, TrackedPixel)>,
+    lost: Vec<bool>,
 }
 
 impl FlightRecorder {
@@ -54,6 +55,15 @@ impl FlightRecorder {
             },
             hold,
             tracking: Vec::new(),
+            lost: vec![false; plan.drone_count()],
+        }
+    }
+
+    /// Records that a drone was lost: the tracking specifications it can no longer honour are
+    /// not asked of the flight from now on.
+    pub fn mark_lost(&mut self, drone: u32) {
+        if let Some(l) = self.lost.get_mut(drone as usize) {
+            *l = true;
         }
     }
 
@@ -124,8 +134,20 @@ impl FlightRecorder {
         }
         let _ = pframe;
         let from_index = self.show.frames.len() - 1;
-        self.tracking
-            .extend(tracking.iter().map(|&w| (from_index, w)));
+        let lost = &self.lost;
+        self.tracking.extend(
+            tracking
+                .iter()
+                .filter(|w| {
+                    let d = pplan
+                        .drone_of
+                        .get(w.start as usize)
+                        .copied()
+                        .unwrap_or(u32::MAX);
+                    d != u32::MAX && !lost[d as usize]
+                })
+                .map(|&w| (from_index, w)),
+        );
         self.show.frames.push(ShownFrame {
             tick: child_tick,
             t: t1,

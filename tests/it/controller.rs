@@ -154,3 +154,33 @@ fn the_same_seed_gives_the_same_show() {
     run_headless(&mut b, &mut db, 30, |_, _| {});
     assert_eq!(a.finished_show().0, b.finished_show().0);
 }
+
+#[test]
+fn lost_drones_hold_still_and_the_show_stays_safe() {
+    let mut e = engine(4);
+    for _ in 0..10 {
+        e.tick();
+    }
+    let lost = e.fail_drones(6);
+    assert_eq!(lost.len(), 6);
+    let at = e.current_tick() as f64 * 0.1;
+    for _ in 0..40 {
+        e.tick();
+    }
+    let (show, _) = e.finished_show();
+    for &d in &lost {
+        let track = &show.drones[d as usize];
+        let here = track.path.position_at(at);
+        let later = track.path.position_at(at + 3.9);
+        assert!(here.distance(later) < 1e-4, "d{d} holds where it was lost");
+        assert!(track.color_at(at + 0.5).is_dark(), "d{d} is dark once lost");
+    }
+    let report = e.verify_flight();
+    let short: Vec<u64> = e.stats().short_frames.iter().map(|&(t, _)| t).collect();
+    for b in &report.breaches {
+        let expected = matches!(b,
+            swarmcade::verify::Breach::MissingPixel { tick, .. }
+            | swarmcade::verify::Breach::WrongColor { tick, .. } if short.contains(tick));
+        assert!(expected, "unexpected breach after drone loss: {b}");
+    }
+}
