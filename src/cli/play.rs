@@ -1,7 +1,7 @@
 //! `swarmcade play`: a game in a window, driven by the keyboard, the engine ticking in real
 //! time and the renderer drawing every drone where its trajectory has it at that instant.
 
-use super::common::{EngineArgs, SwarmArgs, build_engine, find_game, percentiles};
+use super::common::{EngineArgs, FailArgs, SwarmArgs, build_engine, find_game, percentiles};
 use super::view::view_bounds;
 use glam::Vec3;
 use std::process::ExitCode;
@@ -19,6 +19,8 @@ pub struct Args {
     swarm: SwarmArgs,
     #[command(flatten)]
     engine: EngineArgs,
+    #[command(flatten)]
+    failures: FailArgs,
 }
 
 /// The running game as the window sees it.
@@ -27,6 +29,7 @@ struct PlayApp {
     swarm: SwarmArgs,
     engine_args: EngineArgs,
     engine: Engine,
+    failures: FailArgs,
     /// Show time at the last call, and the wall-clock time it corresponds to.
     show_time: f64,
     last_now: Option<f64>,
@@ -62,6 +65,10 @@ impl WindowApp for PlayApp {
             && !self.engine.is_over()
             && self.engine.current_tick() as f64 * step <= self.show_time
         {
+            let due = self.failures.due(self.engine.current_tick());
+            if due > 0 {
+                self.engine.fail_drones(due);
+            }
             self.engine.tick();
         }
         sample_show(self.engine.show(), self.show_time, &mut self.drones);
@@ -128,6 +135,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         swarm: args.swarm,
         engine_args: args.engine,
         engine,
+        failures: args.failures,
         show_time: 0.0,
         last_now: None,
         paused: false,

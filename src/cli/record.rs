@@ -1,6 +1,6 @@
 //! `swarmcade record`: render a game to a video (mp4, gif) or PNG frames, offscreen.
 
-use super::common::{EngineArgs, InputArgs, SwarmArgs};
+use super::common::{EngineArgs, FailArgs, InputArgs, SwarmArgs};
 use super::view::{audience_camera, play_headless};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,6 +24,8 @@ pub struct Args {
     input: InputArgs,
     #[command(flatten)]
     engine: EngineArgs,
+    #[command(flatten)]
+    failures: FailArgs,
     /// Frame width in pixels.
     #[arg(long, default_value_t = 1280)]
     width: u32,
@@ -50,7 +52,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     let ticks = (args.seconds * 10.0).ceil() as u64 + 1;
-    let engine = play_headless(&args.game, &args.swarm, &args.input, &args.engine, ticks)?;
+    let engine = play_headless(
+        &args.game,
+        &args.swarm,
+        &args.input,
+        &args.engine,
+        &args.failures,
+        ticks,
+    )?;
     let (show, _) = engine.finished_show();
     let camera = audience_camera(&engine);
     let options = RenderOptions {

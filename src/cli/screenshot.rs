@@ -1,6 +1,6 @@
 //! `swarmcade screenshot`: render one moment of a game to a PNG, offscreen.
 
-use super::common::{EngineArgs, InputArgs, SwarmArgs};
+use super::common::{EngineArgs, FailArgs, InputArgs, SwarmArgs};
 use super::view::{audience_camera, play_headless};
 use anyhow::Context;
 use std::path::PathBuf;
@@ -21,6 +21,8 @@ pub struct Args {
     input: InputArgs,
     #[command(flatten)]
     engine: EngineArgs,
+    #[command(flatten)]
+    failures: FailArgs,
     /// Image width in pixels.
     #[arg(long, default_value_t = 1280)]
     width: u32,
@@ -42,6 +44,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         &args.swarm,
         &args.input,
         &args.engine,
+        &args.failures,
         args.tick,
     )?;
     let (show, _) = engine.finished_show();

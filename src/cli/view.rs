@@ -1,9 +1,11 @@
 //! What `play`, `screenshot` and `record` share: running a game headless up to a moment, and
 //! the audience's view of it.
 
-use super::common::{EngineArgs, InputArgs, SwarmArgs, build_engine, find_game};
+use super::common::{
+    EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, play_with_failures,
+};
 use glam::Vec3;
-use swarmcade::controller::{Engine, run_headless};
+use swarmcade::controller::Engine;
 use swarmcade::render::Camera;
 
 /// The box the audience camera frames: the display and the parking behind it.
@@ -25,11 +27,12 @@ pub fn play_headless(
     swarm: &SwarmArgs,
     input: &InputArgs,
     engine_args: &EngineArgs,
+    failures: &FailArgs,
     ticks: u64,
 ) -> anyhow::Result<Engine> {
     let game = find_game(game)?;
     let mut driver = input.driver(game.as_ref())?;
     let mut engine = build_engine(game, swarm, engine_args, ticks)?;
-    run_headless(&mut engine, &mut driver, ticks, |_, _| {});
+    play_with_failures(&mut engine, &mut driver, failures, ticks, |_, _| {});
     Ok(engine)
 }
