@@ -38,6 +38,9 @@ pub struct Args {
     /// Write the planned show to this show file.
     #[arg(long)]
     export: Option<PathBuf>,
+    /// Print every tick whose replan failed, and why.
+    #[arg(long, short)]
+    verbose: bool,
 }
 
 /// Runs `swarmcade sequence`.
@@ -64,7 +67,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     config.planner.backward_search = !args.no_backward;
     let mut engine = Engine::new(Arc::new(scene), config)?;
-    run_headless(&mut engine, &mut Driver::Idle, args.ticks, |_, _| {});
+    let verbose = args.verbose;
+    run_headless(&mut engine, &mut Driver::Idle, args.ticks, |_, tick| {
+        if verbose && (tick.missed || tick.paused) {
+            println!(
+                "tick {}: {:.1} ms{}{}",
+                tick.tick,
+                tick.planning.as_secs_f64() * 1e3,
+                if tick.paused {
+                    ", held (buffer dry)"
+                } else {
+                    ""
+                },
+                tick.error
+                    .as_deref()
+                    .map(|e| format!(", {e}"))
+                    .unwrap_or_default()
+            );
+        }
+    });
     summarize(&engine, args.ticks, args.export.as_ref())
 }
 

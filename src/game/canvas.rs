@@ -119,7 +119,10 @@ impl SkyCanvas {
             let e = &world.entities()[i];
             (-e.layer, e.id)
         });
-        let mut grid = SpatialHash::new(self.safe_distance);
+        // Pixels closer than a little over the safe distance hide each other: exactly at the
+        // safe distance two drones could show them, but not move around them with any margin.
+        let hide_within = self.safe_distance * 1.03;
+        let mut grid = SpatialHash::new(hide_within);
         let mut pixels: Vec<Pixel> = Vec::new();
         let mut keys = Vec::new();
         let (w, h) = (self.columns as f32, self.rows as f32);
@@ -139,8 +142,8 @@ impl SkyCanvas {
                 }
                 let at = self.to_sky(cell);
                 let mut hidden = false;
-                grid.for_each_near(at, self.safe_distance, |j| {
-                    hidden |= pixels[j as usize].position.distance(at) < self.safe_distance;
+                grid.for_each_near(at, hide_within, |j| {
+                    hidden |= pixels[j as usize].position.distance(at) < hide_within;
                 });
                 if hidden {
                     continue;

@@ -96,6 +96,9 @@ struct Draft {
     hopper: BitSet,
     /// Drones lost mid-show: they hold where they are and take no pixel.
     lost: BitSet,
+    /// The frame's pixel positions, for keeping idle drones off pixels still to be served.
+    pixels: Vec<Vec3>,
+    pixel_grid: SpatialHash,
 }
 
 /// The SPICOMP planner, holding the contingency plan it maintains across calls.
@@ -535,6 +538,14 @@ impl Spicomp {
             tracked: BitSet::new(self.drones),
             hopper: BitSet::new(self.drones),
             lost: self.lost.clone(),
+            pixels: node.frame.pixels().iter().map(|p| p.position).collect(),
+            pixel_grid: {
+                let mut g = SpatialHash::new(self.clearance());
+                for (i, p) in node.frame.pixels().iter().enumerate() {
+                    g.insert(p.position, i as u32);
+                }
+                g
+            },
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
         let mut pending: Vec<usize> = draft.plan.unassigned_pixels().collect();
@@ -843,7 +854,7 @@ impl Spicomp {
                         continue;
                     }
                     let to = from + dir * reach * scale;
-                    if to.z < 1.0 {
+                    if to.z < 1.0 || draft.blocks_open_pixel(to, self.clearance()) {
                         continue;
                     }
                     let mv = DelayedMove {
@@ -1443,6 +1454,16 @@ impl Spicomp {
 }
 
 impl Draft {
+    /// Whether a drone at `at` would stand within `clearance` of a pixel still without a drone.
+    fn blocks_open_pixel(&self, at: Vec3, clearance: f32) -> bool {
+        let mut blocks = false;
+        self.pixel_grid.for_each_near(at, clearance, |p| {
+            blocks |= self.plan.drone_of[p as usize] == NO_DRONE
+                && self.pixels[p as usize].distance(at) < clearance;
+        });
+        blocks
+    }
+
     /// Whether drone `i` is still unused in this frame (holding, dark, not tracked).
     fn is_free(&self, i: usize, parent_positions: &[Vec3]) -> bool {
         self.plan.pixel_of[i] == NO_PIXEL
