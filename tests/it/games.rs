@@ -1,1 +1,214 @@
-//! Integration tests: games.
+//! Integration tests: the demo games in `games/`, compiled here exactly as the binary compiles
+//! them (only swarmcade's public API). A scripted press changes the shown frames as the game
+//! says, the flown show passes the verifier, and the bots play sensibly.
+
+#[path = "../../games/mod.rs"]
+#[allow(dead_code)]
+mod catalog;
+
+use glam::{Vec2, Vec3};
+use std::sync::Arc;
+use swarmcade::controller::{Engine, EngineConfig};
+use swarmcade::game::{Game, World, step_world};
+use swarmcade::model::{Pixel, Rgb};
+
+fn game(name: &str) -> Arc<dyn Game> {
+    catalog::by_name(name).unwrap_or_else(|| panic!("no game {name}"))
+}
+
+fn engine(game: &Arc<dyn Game>) -> Engine {
+    let config = EngineConfig {
+        drones: game.default_drones(),
+        seed: 1,
+        ..EngineConfig::default()
+    };
+    Engine::new(game.clone(), config).expect("the game starts")
+}
+
+/// Flies `ticks` ticks, pressing `press` (if any) just before the engine's tick `at`.
+fn fly(game: &Arc<dyn Game>, press: Option<(&str, u64)>, ticks: u64) -> Engine {
+    let mut engine = engine(game);
+    for _ in 0..ticks {
+        if let Some((option, at)) = press
+            && engine.current_tick() == at
+        {
+            engine.press(option);
+        }
+        engine.tick();
+    }
+    let report = engine.verify_flight();
+    assert!(report.is_clean(), "{}", report.verdict_line());
+    engine
+}
+
+/// Canvas cell of a shown pixel.
+fn cell(engine: &Engine, p: &Pixel) -> Vec2 {
+    let origin: Vec3 = engine.canvas().to_sky(Vec2::ZERO);
+    let spacing = engine.canvas().config().spacing;
+    Vec2::new(
+        (p.position.x - origin.x) / spacing,
+        (p.position.z - origin.z) / spacing,
+    )
+}
+
+/// The frames the audience sees, in order: those shown so far, then those buffered on the
+/// path that will be flown (the options decided, defaults elsewhere). A dry buffer only
+/// delays the buffered ones; it never changes them.
+fn seen_and_coming(engine: &Engine) -> Vec<Vec<Pixel>> {
+    let mut frames: Vec<Vec<Pixel>> = engine
+        .show()
+        .frames
+        .iter()
+        .map(|f| f.pixels.clone())
+        .collect();
+    let tree = engine.tree();
+    let mut at = tree.root();
+    while let Some(next) = tree.next_effective(at).filter(|&n| tree.contains(n)) {
+        frames.push(tree.node(next).frame.pixels().to_vec());
+        at = next;
+    }
+    frames
+}
+
+/// Cells of the pixels of colour `color` in each frame seen or coming.
+fn cells_of(engine: &Engine, color: Rgb) -> Vec<Vec<Vec2>> {
+    let cells = |f: &Vec<Pixel>| {
+        f.iter()
+            .filter(|p| p.color == color)
+            .map(|p| cell(engine, p))
+            .collect()
+    };
+    seen_and_coming(engine).iter().map(cells).collect()
+}
+
+/// The press took effect within `ticks` ticks (the engine measures press to first frame).
+fn assert_latency(engine: &Engine, ticks: f64) {
+    let latencies = &engine.stats().latencies;
+    assert_eq!(latencies.len(), 1, "the press was applied");
+    assert!(
+        latencies[0] <= ticks * 0.1 + 1e-9,
+        "latency {} s",
+        latencies[0]
+    );
+}
+
+const LEAD_IN: u64 = 10;
+
+#[test]
+fn games_are_listed_with_titles_and_keys() {
+    let names: Vec<&str> = catalog::all().iter().map(|g| g.name()).collect();
+    for name in ["invaders", "jumper", "breakout"] {
+        assert!(names.contains(&name), "{name} missing from {names:?}");
+        let g = game(name);
+        assert!(!g.title().is_empty() && !g.description().is_empty());
+        assert!(!g.key_bindings().is_empty());
+    }
+}
+
+#[test]
+fn invaders_fire_shows_a_bullet_above_the_ship() {
+    let g = game("invaders");
+    let bullet = Rgb::new(255, 255, 200);
+    let press = LEAD_IN + 2;
+    let fired = fly(&g, Some(("fire", press)), press + 12);
+    let idle = fly(&g, None, press + 12);
+    assert_latency(&fired, 7.0);
+    assert!(
+        cells_of(&idle, bullet).iter().all(|c| c.is_empty()),
+        "no shot without a press"
+    );
+    let shots = cells_of(&fired, bullet);
+    let first = shots
+        .iter()
+        .position(|c| !c.is_empty())
+        .expect("a bullet appears");
+    let at = shots[first][0];
+    assert!(
+        at.y >= 3.5 && (at.x - 19.5).abs() < 3.0,
+        "bullet at {at} is above the ship"
+    );
+    // It flies up.
+    let later = shots[first + 1..]
+        .iter()
+        .find(|c| !c.is_empty() && c[0] != at);
+    assert!(later.expect("still flying")[0].y > at.y);
+}
+
+#[test]
+fn jumper_jump_makes_the_character_rise() {
+    let g = game("jumper");
+    let legs = Rgb::new(60, 90, 255);
+    let press = LEAD_IN + 8;
+    let jumped = fly(&g, Some(("jump", press)), press + 12);
+    let ran = fly(&g, None, press + 12);
+    assert_latency(&jumped, 2.0);
+    let height = |e: &Engine| -> Vec<f32> {
+        cells_of(e, legs)
+            .iter()
+            .map(|c| c.iter().map(|p| p.y).fold(f32::MIN, f32::max))
+            .collect()
+    };
+    let (up, flat) = (height(&jumped), height(&ran));
+    assert!(
+        flat.iter().all(|&y| (y - 1.0).abs() < 0.01),
+        "runs on the ground: {flat:?}"
+    );
+    let peak = up.iter().cloned().fold(f32::MIN, f32::max);
+    assert!(peak >= 4.0, "rises at least 3 cells: {up:?}");
+}
+
+#[test]
+fn breakout_left_moves_the_paddle_left() {
+    let g = game("breakout");
+    let paddle = Rgb::new(200, 220, 255);
+    let press = LEAD_IN + 2;
+    let moved = fly(&g, Some(("left", press)), press + 12);
+    let stayed = fly(&g, None, press + 12);
+    assert_latency(&moved, 5.0);
+    let mean_x = |e: &Engine| -> Vec<f32> {
+        cells_of(e, paddle)
+            .iter()
+            .map(|c| c.iter().map(|p| p.x).sum::<f32>() / c.len().max(1) as f32)
+            .collect()
+    };
+    let (a, b) = (mean_x(&moved), mean_x(&stayed));
+    assert!(
+        b.iter().all(|&x| (x - 13.0).abs() < 0.01),
+        "the idle paddle stays: {b:?}"
+    );
+    let least = a.iter().cloned().fold(f32::MAX, f32::min);
+    assert!(least < 13.0 - 1.0, "the paddle moved left: {a:?}");
+    // Tracked: never more than a drone's reach (0.8 m = 0.38 cells) per tick.
+    assert!(a.windows(2).all(|w| (w[1] - w[0]).abs() < 0.38), "{a:?}");
+}
+
+/// Plays a game's bot on the bare world (no planning) for `ticks` ticks.
+fn bot_plays(name: &str, ticks: u64) -> World {
+    let g = game(name);
+    let (columns, rows) = g.canvas_size();
+    let mut world = World::new(columns, rows, 7);
+    g.init(&mut world);
+    for _ in 0..ticks {
+        if world.game_over {
+            break;
+        }
+        let option = g
+            .decision(&world)
+            .map(|d| g.autoplay(&world, &d, world.tick));
+        step_world(g.as_ref(), &mut world, option);
+    }
+    world
+}
+
+#[test]
+fn bots_play_sensibly() {
+    for name in ["invaders", "jumper", "breakout"] {
+        let world = bot_plays(name, 600);
+        assert!(world.score > 0, "{name}: the bot scores");
+        assert!(
+            !world.game_over,
+            "{name}: the bot survives 60 s (score {})",
+            world.score
+        );
+    }
+}

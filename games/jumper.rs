@@ -1,0 +1,439 @@
+//! `jumper` — the scene of the paper's Fig. 1: a character runs along platforms and jumps to
+//! hit a bonus brick, which pops a coin. The level scrolls past (pixel trajectory tracking:
+//! the ground's drones glide left); the character keeps its column and jumps, faster than a
+//! drone flies, by pixel hopping, always within the same few cells, so the hidden drones that
+//! serve one jump serve them all. Jump over pits and goombas (or stomp on them); each coin
+//! and each stomp scores a point. Three lives; a life lost gives a few seconds of floating.
+//!
+//! Tree size: while the character stands on something there is a decision every tick (run or
+//! jump); a jump lasts about 20 ticks without decisions. A 12-tick buffer therefore holds one
+//! running path with a jump branching off at every tick: 13 leaves and under 100 frames.
+//! Input latency: at most 2 ticks (0.2 s).
+
+use glam::Vec2;
+use std::sync::Arc;
+use swarmcade::game::{
+    Decision, Entity, EntityId, Game, KeyBinding, Motion, Sprite, Tag, World, step_world,
+};
+use swarmcade::model::Rgb;
+
+const COLUMNS: u32 = 48;
+const ROWS: u32 = 24;
+/// The character's column (its left edge).
+const HERO_X: f32 = 8.0;
+const HERO_HEIGHT: f32 = 4.0;
+/// Cells per tick the level scrolls left (slower than a drone flies, so it is tracked).
+const SCROLL: f32 = 0.25;
+const JUMP_SPEED: f32 = 1.0;
+const GRAVITY: f32 = 0.1;
+const MAX_FALL: f32 = 1.0;
+/// Height of the bottom of bonus bricks.
+const BRICK_Y: f32 = 7.0;
+/// Height of raised platforms.
+const LEDGE_Y: f32 = 5.0;
+const CHUNK: f32 = 14.0;
+const PIT: f32 = 3.0;
+const LIVES: i64 = 3;
+const SHIELD_TICKS: i64 = 30;
+/// Ticks of running before the first jump may be chosen, so the opening plan needs no jump.
+const GET_SET: u64 = 5;
+
+const HERO: Tag = Tag::Player;
+const GROUND: Tag = Tag::Scenery;
+const LEDGE: Tag = Tag::Custom(1);
+/// A bonus brick; `state` 1 once its coin is out.
+const BRICK: Tag = Tag::Pickup;
+const GOOMBA: Tag = Tag::Enemy;
+const COIN: Tag = Tag::Custom(2);
+const SQUASHED: Tag = Tag::Custom(3);
+/// The lives display; its `state` is the lives left.
+const LIVES_SHOWN: Tag = Tag::Custom(4);
+/// An invisible entity whose `state` is the ticks of floating left after a life is lost.
+const SHIELD: Tag = Tag::Custom(10);
+
+const HERO_COLORS: [Rgb; 3] = [
+    Rgb::new(255, 60, 40),
+    Rgb::new(255, 200, 150),
+    Rgb::new(60, 90, 255),
+];
+const BRICK_GOLD: Rgb = Rgb::new(255, 190, 30);
+const BRICK_USED: Rgb = Rgb::new(120, 70, 30);
+
+/// The jumper game.
+#[derive(Clone, Debug, Default)]
+pub struct Jumper;
+
+/// The value of the game variable kept in the `state` of the entity tagged `tag`.
+fn var(world: &World, tag: Tag) -> i64 {
+    entity_of(world, tag).map_or(0, |e| e.state)
+}
+
+fn set_var(world: &mut World, tag: Tag, value: i64) {
+    if let Some(e) = world.entities_mut().iter_mut().find(|e| e.tag == tag) {
+        e.state = value;
+    }
+}
+
+fn entity_of(world: &World, tag: Tag) -> Option<&Entity> {
+    world.entities().iter().find(|e| e.tag == tag)
+}
+
+/// Cap, face, shirt and legs; grey while floating after a lost life.
+fn hero_sprite(ghost: bool) -> Arc<Sprite> {
+    Arc::new(Sprite::from_rows(
+        &[".r.", "sss", "rrr", "b.b"],
+        |c| match (ghost, c) {
+            (true, _) => Rgb::new(110, 110, 130),
+            (_, 'r') => HERO_COLORS[0],
+            (_, 's') => HERO_COLORS[1],
+            _ => HERO_COLORS[2],
+        },
+    ))
+}
+
+fn lives_sprite(lives: i64) -> Arc<Sprite> {
+    let row: String = (0..lives).map(|_| "#.").collect();
+    Arc::new(Sprite::from_rows(&[&row], |_| HERO_COLORS[0]))
+}
+
+fn brick_sprite(color: Rgb) -> Arc<Sprite> {
+    Arc::new(Sprite::rect(2, 2, color))
+}
+
+/// Whether a solid's cells `lo.x..=hi.x` are under the character's feet.
+fn under_feet(lo: Vec2, hi: Vec2) -> bool {
+    lo.x <= HERO_X + 2.0 && hi.x >= HERO_X
+}
+
+impl Jumper {
+    fn scenery(world: &mut World, tag: Tag, at: Vec2, sprite: Arc<Sprite>) -> EntityId {
+        let e =
+            Entity::new(tag, at, sprite, Motion::Tracked).with_velocity(Vec2::new(-SCROLL, 0.0));
+        world.spawn(e)
+    }
+
+    fn ground(world: &mut World, x: f32, length: usize) {
+        let row: String = (0..length)
+            .map(|i| if i.is_multiple_of(2) { 'a' } else { 'b' })
+            .collect();
+        let sprite = Sprite::from_rows(&[&row], |c| {
+            if c == 'a' {
+                Rgb::new(200, 110, 40)
+            } else {
+                Rgb::new(140, 70, 30)
+            }
+        });
+        Self::scenery(world, GROUND, Vec2::new(x, 0.0), Arc::new(sprite));
+    }
+
+    fn goomba(world: &mut World, x: f32) {
+        let sprite = Sprite::from_rows(&[".#.", "###"], |_| Rgb::new(170, 90, 255));
+        let id = Self::scenery(world, GOOMBA, Vec2::new(x, 1.0), Arc::new(sprite));
+        world.get_mut(id).expect("goomba").collider = true;
+    }
+
+    /// The next stretch of level, starting at `x`: ground, maybe a pit before it, and on it
+    /// maybe a goomba, a bonus brick or a raised platform (offsets from the ground's start).
+    fn spawn_chunk(world: &mut World, x: f32) {
+        let (pit, goomba, brick, ledge) = match world.random_u64() % 8 {
+            0 => (false, None, None, None),
+            1 => (true, None, None, None),
+            2 => (false, Some(8.0), None, None),
+            3 => (false, None, Some(6.0), None),
+            4 => (false, None, None, Some(4.0)),
+            5 => (true, Some(9.0), None, None),
+            6 => (false, Some(10.0), Some(3.0), None),
+            _ => (true, None, Some(5.0), None),
+        };
+        let x = if pit { x + PIT } else { x };
+        Self::ground(world, x, CHUNK as usize);
+        if let Some(dx) = goomba {
+            Self::goomba(world, x + dx);
+        }
+        if let Some(dx) = brick {
+            Self::scenery(
+                world,
+                BRICK,
+                Vec2::new(x + dx, BRICK_Y),
+                brick_sprite(BRICK_GOLD),
+            );
+        }
+        if let Some(dx) = ledge {
+            let sprite = Arc::new(Sprite::rect(7, 1, Rgb::new(60, 200, 90)));
+            Self::scenery(world, LEDGE, Vec2::new(x + dx, LEDGE_Y), sprite);
+        }
+    }
+
+    /// Keeps the level built a little past the right edge of the canvas (where it is not
+    /// shown yet) and clears away what has scrolled off the left edge.
+    fn extend_level(world: &mut World) {
+        let gone: Vec<EntityId> = world
+            .entities()
+            .iter()
+            .filter(|e| e.velocity.x == -SCROLL && e.bounds().1.x < -1.0)
+            .map(|e| e.id)
+            .collect();
+        for id in gone {
+            world.despawn(id);
+        }
+        let end = world
+            .entities()
+            .iter()
+            .filter(|e| e.tag == GROUND)
+            .map(|e| e.bounds().1.x)
+            .fold(f32::MIN, f32::max);
+        if end < COLUMNS as f32 + 2.0 {
+            Self::spawn_chunk(world, end + 1.0);
+        }
+    }
+
+    /// `(bottom, top, id, tag)` of every solid under or over the character, where it will be
+    /// after this tick's scroll; while floating, the ground line everywhere too.
+    fn solids(world: &World) -> Vec<(f32, f32, Option<EntityId>, Tag)> {
+        let mut solids: Vec<_> = world
+            .entities()
+            .iter()
+            .filter(|e| matches!(e.tag, GROUND | LEDGE | BRICK))
+            .filter_map(|e| {
+                let (lo, hi) = e.bounds();
+                let step = Vec2::new(e.velocity.x, 0.0);
+                under_feet(lo + step, hi + step).then_some((lo.y, hi.y, Some(e.id), e.tag))
+            })
+            .collect();
+        if var(world, SHIELD) > 0 {
+            solids.push((0.0, 0.0, None, GROUND));
+        }
+        solids
+    }
+
+    fn standing(world: &World) -> bool {
+        let Some(hero) = entity_of(world, HERO) else {
+            return false;
+        };
+        let y = hero.position.y;
+        Self::solids(world)
+            .iter()
+            .any(|&(_, top, _, _)| (y - (top + 1.0)).abs() < 1e-3)
+    }
+
+    /// Jumping, falling, landing on solids and bumping into them from below.
+    fn move_hero(world: &mut World, option: Option<usize>) {
+        let standing = Self::standing(world);
+        let solids = Self::solids(world);
+        let hero = entity_of(world, HERO).expect("hero");
+        let (id, y) = (hero.id, hero.position.y);
+        let vy = if standing {
+            if option == Some(1) { JUMP_SPEED } else { 0.0 }
+        } else {
+            (hero.velocity.y - GRAVITY).max(-MAX_FALL)
+        };
+        let mut next = y + vy;
+        let mut bumped = None;
+        if vy > 0.0 {
+            let head = y + HERO_HEIGHT - 1.0;
+            for &(bottom, _, solid, tag) in &solids {
+                if head < bottom && next > bottom - HERO_HEIGHT {
+                    next = bottom - HERO_HEIGHT;
+                    bumped = solid.filter(|_| tag == BRICK);
+                }
+            }
+        } else {
+            for &(_, top, _, _) in &solids {
+                if y >= top + 1.0 - 1e-3 && next < top + 1.0 {
+                    next = top + 1.0;
+                }
+            }
+        }
+        world.get_mut(id).expect("hero").velocity = Vec2::new(0.0, next - y);
+        if let Some(brick) = bumped {
+            Self::pop_coin(world, brick);
+        }
+        if next < -HERO_HEIGHT {
+            // Fell into a pit: back on the ground line, floating for a while.
+            Self::lose_life(world);
+            world.get_mut(id).expect("hero").velocity = Vec2::new(0.0, 1.0 - y);
+        }
+    }
+
+    fn pop_coin(world: &mut World, brick: EntityId) {
+        let Some(e) = world.get_mut(brick) else {
+            return;
+        };
+        if e.state != 0 {
+            return;
+        }
+        e.state = 1;
+        e.sprite = brick_sprite(BRICK_USED);
+        let at = e.position + Vec2::new(0.5, 2.0);
+        let sprite = Arc::new(Sprite::from_rows(&["#", "#"], |_| Rgb::new(255, 240, 80)));
+        let coin = Entity::new(COIN, at, sprite, Motion::Hopping)
+            .with_velocity(Vec2::new(-SCROLL, 1.0))
+            .with_lifetime(5);
+        world.spawn(coin);
+        world.score += 1;
+    }
+
+    fn lose_life(world: &mut World) {
+        if var(world, SHIELD) > 0 {
+            return;
+        }
+        let lives = var(world, LIVES_SHOWN) - 1;
+        set_var(world, LIVES_SHOWN, lives);
+        if let Some(e) = world
+            .entities_mut()
+            .iter_mut()
+            .find(|e| e.tag == LIVES_SHOWN)
+        {
+            e.sprite = lives_sprite(lives);
+        }
+        set_var(world, SHIELD, SHIELD_TICKS);
+        if let Some(hero) = world.entities_mut().iter_mut().find(|e| e.tag == HERO) {
+            hero.sprite = hero_sprite(true);
+        }
+        if lives <= 0 {
+            world.game_over = true;
+        }
+    }
+
+    fn shield(world: &mut World) {
+        let left = var(world, SHIELD);
+        if left > 0 {
+            set_var(world, SHIELD, left - 1);
+            if left == 1
+                && let Some(hero) = world.entities_mut().iter_mut().find(|e| e.tag == HERO)
+            {
+                hero.sprite = hero_sprite(false);
+            }
+        }
+    }
+
+    /// Plays `first` at the next decision and runs after it for `ticks` ticks: the points
+    /// gained and whether a life was lost.
+    fn outcome(&self, world: &World, first: usize, ticks: u32) -> (i64, bool) {
+        let mut w = world.clone();
+        let lives = var(world, LIVES_SHOWN);
+        let mut choice = Some(first);
+        for _ in 0..ticks {
+            let option = self.decision(&w).map(|_| choice.take().unwrap_or(0));
+            step_world(self, &mut w, option);
+            if var(&w, LIVES_SHOWN) < lives {
+                return (w.score - world.score, true);
+            }
+        }
+        (w.score - world.score, false)
+    }
+}
+
+impl Game for Jumper {
+    fn name(&self) -> &'static str {
+        "jumper"
+    }
+
+    fn title(&self) -> &'static str {
+        "Sky Jumper"
+    }
+
+    fn description(&self) -> &'static str {
+        "run along the platforms, jump the pits and goombas, bump the bricks for coins"
+    }
+
+    fn canvas_size(&self) -> (u32, u32) {
+        (COLUMNS, ROWS)
+    }
+
+    fn default_drones(&self) -> usize {
+        190
+    }
+
+    fn init(&self, world: &mut World) {
+        Self::ground(world, 0.0, COLUMNS as usize);
+        Self::scenery(
+            world,
+            BRICK,
+            Vec2::new(24.0, BRICK_Y),
+            brick_sprite(BRICK_GOLD),
+        );
+        let hero = Entity::new(
+            HERO,
+            Vec2::new(HERO_X, 1.0),
+            hero_sprite(false),
+            Motion::Hopping,
+        );
+        world.spawn(hero.with_collider().on_layer(2));
+        world.show_score(Vec2::new(1.0, ROWS as f32 - 6.0), Rgb::new(255, 240, 80));
+        let at = Vec2::new(COLUMNS as f32 - 7.0, ROWS as f32 - 2.0);
+        let mut lives = Entity::new(LIVES_SHOWN, at, lives_sprite(LIVES), Motion::Tracked);
+        lives.state = LIVES;
+        world.spawn(lives);
+        world.spawn(Entity::new(
+            SHIELD,
+            Vec2::ZERO,
+            Arc::new(Sprite::default()),
+            Motion::Tracked,
+        ));
+    }
+
+    fn decision(&self, world: &World) -> Option<Decision> {
+        (world.tick >= GET_SET && Self::standing(world)).then(|| Decision {
+            options: vec!["run", "jump"],
+            default: 0,
+        })
+    }
+
+    fn update(&self, world: &mut World, option: Option<usize>) {
+        Self::shield(world);
+        Self::move_hero(world, option);
+        Self::extend_level(world);
+    }
+
+    fn on_collision(&self, world: &mut World, a: EntityId, b: EntityId) {
+        let (Some(ea), Some(eb)) = (world.get(a), world.get(b)) else {
+            return;
+        };
+        let (hero, goomba) = match (ea.tag, eb.tag) {
+            (HERO, GOOMBA) => (ea, eb),
+            (GOOMBA, HERO) => (eb, ea),
+            _ => return,
+        };
+        let (goomba_id, hero_id) = (goomba.id, hero.id);
+        let stomp = hero.velocity.y < 0.0 && hero.position.y >= goomba.position.y + 1.0;
+        if stomp {
+            let e = world.get_mut(goomba_id).expect("goomba");
+            e.tag = SQUASHED;
+            e.collider = false;
+            e.lifetime = Some(4);
+            e.sprite = Arc::new(Sprite::rect(3, 1, Rgb::new(120, 60, 180)));
+            // Bounce off it.
+            world.get_mut(hero_id).expect("hero").velocity.y = 0.6;
+            world.score += 1;
+        } else {
+            Self::lose_life(world);
+        }
+    }
+
+    fn key_bindings(&self) -> Vec<KeyBinding> {
+        vec![
+            KeyBinding {
+                key: "Space",
+                option: "jump",
+            },
+            KeyBinding {
+                key: "Up",
+                option: "jump",
+            },
+            KeyBinding {
+                key: "Right",
+                option: "run",
+            },
+        ]
+    }
+
+    /// Looks ahead: jumps when running on would cost a life and jumping now would not, or
+    /// when jumping now reaches a coin safely.
+    fn autoplay(&self, world: &World, _decision: &Decision, _roll: u64) -> usize {
+        let (run_points, run_hurts) = self.outcome(world, 0, 14);
+        let (jump_points, jump_hurts) = self.outcome(world, 1, 26);
+        let jump = !jump_hurts && (run_hurts || jump_points > run_points);
+        usize::from(jump)
+    }
+}
