@@ -2,6 +2,7 @@
 //! outside author would; this module only lists them.
 
 pub mod breakout;
+pub mod gun;
 pub mod invaders;
 pub mod jumper;
 pub mod shapes;
@@ -16,6 +17,7 @@ pub fn all() -> Vec<Arc<dyn Game>> {
         Arc::new(invaders::Invaders),
         Arc::new(jumper::Jumper),
         Arc::new(breakout::Breakout),
+        Arc::new(gun::Gun::default()),
     ]
 }
 
