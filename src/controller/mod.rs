@@ -74,6 +74,9 @@ impl Default for EngineConfig {
     }
 }
 
+/// Ticks the swarm may hold in a row (the buffer dry) before frames may go short instead.
+pub const MAX_HELD_TICKS: u32 = 5;
+
 /// Default frame buffer depth in ticks (1.2 s at 0.1 s ticks): deep enough that hidden drones
 /// can cross a typical display region before the frame that needs them, shallow enough that
 /// trees of binary decisions every 3–4 ticks stay in the hundreds of frames.
@@ -228,8 +231,11 @@ pub struct EngineStats {
     pub last_refusal: Option<String>,
     /// Drones lost mid-show: `(tick, drones)` per failure.
     pub failures: Vec<(u64, Vec<u32>)>,
-    /// Frames flown short of pixels (after a drone loss): `(tick, missing pixels)`.
+    /// Frames flown short of pixels (after a drone loss, or degraded after holding too long):
+    /// `(tick, missing pixels)`.
     pub short_frames: Vec<(u64, usize)>,
+    /// Times the controller, having held too long, let frames go short to keep the game going.
+    pub degraded_spells: u32,
 }
 
 struct Pending {
@@ -250,6 +256,10 @@ pub struct Engine {
     stats: EngineStats,
     /// Planning is forced to fail while this is non-zero (a test hook for resilience).
     forced_failures: u32,
+    /// Ticks held in a row because the buffer ran dry.
+    held_in_a_row: u32,
+    /// Held copies of a frame inserted while the buffer was dry.
+    held_copies: rustc_hash::FxHashSet<FrameId>,
 }
 
 impl Engine {
@@ -330,6 +340,8 @@ impl Engine {
             pending: Vec::new(),
             stats: EngineStats::default(),
             forced_failures: 0,
+            held_in_a_row: 0,
+            held_copies: Default::default(),
             config,
         };
         engine.fill_buffer(true)?;
@@ -515,6 +527,12 @@ impl Engine {
         options.options.get(choice).copied()
     }
 
+    /// Tick of the next decision still open on the path that will be flown.
+    pub fn open_decision_tick(&self) -> Option<u64> {
+        self.next_open_decision()
+            .map(|(frame, _)| self.tree.node(frame).tick)
+    }
+
     /// The first decision frame on the path that will be flown whose variable is still nil.
     fn next_open_decision(&self) -> Option<(FrameId, &DecisionVariable)> {
         let mut cur = self.tree.root();
@@ -542,11 +560,18 @@ impl Engine {
             .filter(|&n| self.tree.contains(n));
         let paused = match next {
             Some(next) if self.planner.frame_plan(next).is_some() && self.step_verifies(next) => {
+                let held = self.held_copies.contains(&next);
                 self.fly(root, next);
-                false
+                if held {
+                    self.note_held_tick();
+                } else {
+                    self.held_in_a_row = 0;
+                }
+                held
             }
             Some(_) | None if !self.is_over() => {
                 self.hold();
+                self.note_held_tick();
                 true
             }
             _ => false,
@@ -599,10 +624,23 @@ impl Engine {
         }
     }
 
+    /// Counts a tick the swarm held; after too many in a row, lets the next frames go short of
+    /// the pixels the planner cannot serve, so the game goes on (degraded, reported, safe).
+    fn note_held_tick(&mut self) {
+        self.held_in_a_row += 1;
+        if self.held_in_a_row >= MAX_HELD_TICKS {
+            let until = self.current_tick() + self.config.buffer_depth as u64;
+            self.planner.allow_short_until(until);
+            self.stats.degraded_spells += 1;
+            self.held_in_a_row = 0;
+        }
+    }
+
     fn forget(&mut self, removed: &[FrameId]) {
         self.planner.forget(removed);
         for f in removed {
             self.worlds.remove(f);
+            self.held_copies.remove(f);
         }
     }
 
@@ -652,17 +690,21 @@ impl Engine {
         let report = verify(step.show(), &options);
         // A frame planned short after a drone loss misses the pixels it has no drone for; that
         // is expected (and reported), anything else is not.
+        let unassigned = |frame_index: usize, pixel: usize| {
+            let plan = if frame_index == 0 {
+                root_plan
+            } else {
+                next_plan
+            };
+            plan.drone_of.get(pixel) == Some(&crate::model::NO_DRONE)
+        };
         let expected = |b: &crate::verify::Breach| match b {
             crate::verify::Breach::MissingPixel {
-                frame_index: 1,
-                pixel,
-                ..
+                frame_index, pixel, ..
             }
             | crate::verify::Breach::WrongColor {
-                frame_index: 1,
-                pixel,
-                ..
-            } => next_plan.drone_of.get(*pixel) == Some(&crate::model::NO_DRONE),
+                frame_index, pixel, ..
+            } => unassigned(*frame_index, *pixel),
             _ => false,
         };
         if report.breaches.iter().all(expected) && report.breaches.len() == report.counts.total() {
@@ -735,8 +777,14 @@ impl Engine {
         let world = self.worlds[&root].clone();
         for &f in &chain {
             self.worlds.insert(f, world.clone());
+            self.held_copies.insert(f);
         }
         let first = chain[0];
+        let missing = held.unassigned_pixels().count();
+        if missing > 0 {
+            let tick = self.tree.node(first).tick;
+            self.stats.short_frames.push((tick, missing));
+        }
         self.planner.set_frame_plan(first, held);
         let frame: Frame = self.tree.node(root).frame.clone();
         let node = self.tree.node(first);

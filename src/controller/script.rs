@@ -26,6 +26,18 @@ pub enum ScriptError {
         /// What is wrong.
         message: String,
     },
+    /// A line presses an option the game does not have.
+    #[error("{path}:{line}: `{option}` is not an option of this game (options: {})", .options.join(", "))]
+    UnknownOption {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: usize,
+        /// The option pressed.
+        option: String,
+        /// The options the game offers.
+        options: Vec<String>,
+    },
 }
 
 /// Timed presses: at tick `tick` the player chooses `option`.
@@ -33,6 +45,8 @@ pub enum ScriptError {
 pub struct InputScript {
     /// `(tick, option label)` in file order.
     pub presses: Vec<(u64, String)>,
+    /// 1-based source line of each press, for errors (empty for scripts built in code).
+    lines: Vec<usize>,
 }
 
 impl InputScript {
@@ -40,6 +54,7 @@ impl InputScript {
     /// decrease. `origin` names the source in errors.
     pub fn parse(text: &str, origin: &str) -> Result<InputScript, ScriptError> {
         let mut presses: Vec<(u64, String)> = Vec::new();
+        let mut lines = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let syntax = |message: String| ScriptError::Syntax {
                 path: origin.to_string(),
@@ -53,9 +68,13 @@ impl InputScript {
             let (tick, option) = line
                 .split_once(char::is_whitespace)
                 .ok_or_else(|| syntax(format!("`{line}` has no option after the tick")))?;
-            let tick: u64 = tick
-                .parse()
-                .map_err(|_| syntax(format!("`{tick}` is not a tick number")))?;
+            let tick: u64 = tick.parse().map_err(|_| {
+                syntax(if tick.bytes().all(|b| b.is_ascii_digit()) {
+                    format!("tick {tick} is too large (at most {})", u64::MAX)
+                } else {
+                    format!("`{tick}` is not a tick number (a whole number, 0 or more)")
+                })
+            })?;
             let option = option.trim();
             if let Some(&(last, _)) = presses.last()
                 && tick < last
@@ -63,31 +82,39 @@ impl InputScript {
                 return Err(syntax(format!("tick {tick} comes after tick {last}")));
             }
             presses.push((tick, option.to_string()));
+            lines.push(i + 1);
         }
-        Ok(InputScript { presses })
+        Ok(InputScript { presses, lines })
     }
 
     /// Reads and parses a script file.
     pub fn read(path: &Path) -> Result<InputScript, ScriptError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScriptError::Io {
+        let bytes = std::fs::read(path).map_err(|e| ScriptError::Io {
             path: origin.clone(),
             message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let line = e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+            ScriptError::Io {
+                path: origin.clone(),
+                message: format!("line {line} is not UTF-8 text (is this an input script?)"),
+            }
         })?;
         InputScript::parse(&text, &origin)
     }
 
-    /// Checks every option is one the game offers; the error names the line.
+    /// Checks every option is one the game offers; the error names the line of the file (for
+    /// a script built in code, the press's 1-based index).
     pub fn check_options(&self, valid: &[&str], origin: &str) -> Result<(), ScriptError> {
         for (i, (_, option)) in self.presses.iter().enumerate() {
             if !valid.contains(&option.as_str()) {
-                return Err(ScriptError::Syntax {
+                return Err(ScriptError::UnknownOption {
                     path: origin.to_string(),
-                    line: i + 1,
-                    message: format!(
-                        "`{option}` is not an option of this game (options: {})",
-                        valid.join(", ")
-                    ),
+                    line: self.lines.get(i).copied().unwrap_or(i + 1),
+                    option: option.clone(),
+                    options: valid.iter().map(|s| s.to_string()).collect(),
                 });
             }
         }
@@ -102,7 +129,8 @@ pub enum Driver {
     Idle,
     /// A script of timed presses.
     Script(InputScript),
-    /// The game's autoplay bot, seeded: it presses at random moments, as a person would.
+    /// The game's autoplay bot, seeded: it decides each decision late, within the tick or two
+    /// before it, as a person reacting to the screen would.
     Autoplay(u64),
 }
 
@@ -119,9 +147,13 @@ impl Driver {
                 }
             }
             Driver::Autoplay(state) => {
+                // The bot decides late, as a player reacting to the screen does: only once the
+                // open decision is at most a tick away, so every option stays in the frame tree
+                // until then (the planner's demanding case).
+                let due = engine.open_decision_tick().is_some_and(|t| t <= tick + 1);
                 let roll = splitmix(state);
-                // About one press in two and a half ticks: a player reacting at random moments.
-                if roll % 5 < 2
+                if due
+                    && roll % 2 == 0
                     && let Some(option) = engine.autoplay_choice(splitmix(state))
                 {
                     engine.press(option);
@@ -175,5 +207,15 @@ mod tests {
         assert!(e.to_string().contains("in.txt:2"));
         let e = InputScript::parse("7\n", "in.txt").unwrap_err();
         assert!(e.to_string().contains("no option"));
+    }
+
+    #[test]
+    fn unknown_options_name_their_file_line() {
+        let s = InputScript::parse("# demo\n10 fire\n\n12 jump\n", "in.txt").unwrap();
+        let e = s.check_options(&["fire", "wait"], "in.txt").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "in.txt:4: `jump` is not an option of this game (options: fire, wait)"
+        );
     }
 }

@@ -154,6 +154,22 @@ pub enum PlanError {
         /// Trials made.
         trials: u32,
     },
+    /// An idle drone cannot get out of a moving drone's way within one step.
+    #[error(
+        "frame at tick {tick}: idle drone d{drone} at {position} cannot get out of the way of d{by} in one step after {trials} trials"
+    )]
+    Boxed {
+        /// Tick of the frame.
+        tick: u64,
+        /// The boxed-in drone.
+        drone: u32,
+        /// Where it was.
+        position: Vec3,
+        /// The drone coming at it (usually carrying a tracked sprite pixel).
+        by: u32,
+        /// Trials made.
+        trials: u32,
+    },
     /// The time budget ran out.
     #[error("time budget of {budget_ms:.1} ms ran out with {unplanned} frame(s) still unplanned")]
     OutOfTime {

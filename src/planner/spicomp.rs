@@ -83,6 +83,15 @@ enum TrialFailure {
     Fatal(PlanError),
     /// These pixels found no drone this time.
     Short(Vec<usize>),
+    /// An idle drone could not get out of a moving drone's way.
+    Boxed {
+        /// The drone in the way.
+        drone: u32,
+        /// Where it was.
+        at: Vec3,
+        /// The drone it could not escape.
+        by: u32,
+    },
 }
 
 /// A frame being planned: its formation, assignment and broad phase, before it is committed.
@@ -278,6 +287,13 @@ impl Spicomp {
                 stack.extend(tree.live_children(f));
             }
         }
+    }
+
+    /// Lets frames up to tick `tick` be planned short of the pixels no drone can serve, so the
+    /// show goes on degraded instead of holding (the controller uses this when it has held
+    /// too long). Such frames are reported; they never compromise safety.
+    pub fn allow_short_until(&mut self, tick: u64) {
+        self.short_until = Some(self.short_until.map_or(tick, |s| s.max(tick)));
     }
 
     /// Whether drone `d` has been lost.
@@ -478,6 +494,7 @@ impl Spicomp {
         }
         let path = tree.path_from_root(parent);
         let mut last_short = Vec::new();
+        let mut last_boxed = None;
         let may_be_short = self.short_until.is_some_and(|t| node.tick <= t);
         for trial in 1..=self.params.trial_max {
             // After a drone loss, a frame may go short rather than hold the show (second try on).
@@ -505,6 +522,7 @@ impl Spicomp {
                     match failure {
                         TrialFailure::Fatal(e) => return Err(e),
                         TrialFailure::Short(short) => last_short = short,
+                        TrialFailure::Boxed { drone, at, by } => last_boxed = Some((drone, at, by)),
                     }
                 }
             }
@@ -517,7 +535,16 @@ impl Spicomp {
                 });
             }
         }
-        Err(self.unreachable_error(tree, frame, &path, &last_short))
+        match last_boxed {
+            Some((drone, at, by)) if last_short.is_empty() => Err(PlanError::Boxed {
+                tick: node.tick,
+                drone,
+                position: at,
+                by,
+                trials: self.params.trial_max,
+            }),
+            _ => Err(self.unreachable_error(tree, frame, &path, &last_short)),
+        }
     }
 
     fn try_frame(
@@ -550,12 +577,20 @@ impl Spicomp {
         self.place_tracked(tree, frame, parent, &mut draft)?;
         let mut pending: Vec<usize> = draft.plan.unassigned_pixels().collect();
         let mut excluded: FxHashSet<(usize, u32)> = FxHashSet::default();
+        self.retreat_idle(parent, &mut draft);
         const ROUNDS: usize = 4;
         for round in 0..ROUNDS {
             report.forward_assignments +=
                 self.forward_assign(tree, frame, parent, &mut draft, &pending, &excluded);
-            let freed =
-                self.resolve_conflicts(tree, frame, parent, &mut draft, &mut excluded, report)?;
+            let freed = self.resolve_conflicts(
+                tree,
+                frame,
+                parent,
+                &mut draft,
+                &mut excluded,
+                report,
+                accept_short,
+            )?;
             pending = draft.plan.unassigned_pixels().collect();
             if freed == 0 || round + 1 == ROUNDS {
                 break;
@@ -605,6 +640,63 @@ impl Spicomp {
             draft.own.set(drone as usize, true);
         }
         Ok(())
+    }
+
+    /// Idle drones in the display plane that a tracked sprite is coming near back out towards
+    /// the transit plane, a step at a time (and keep going once started), so sprites never
+    /// corner drones left behind by hops or by pixels gone off the canvas.
+    fn retreat_idle(&self, parent: FrameId, draft: &mut Draft) {
+        let Some(transit) = self.params.transit else {
+            return;
+        };
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let normal = transit.normal.normalize_or_zero();
+        let clearance = self.clearance();
+        let watch = clearance + 3.0 * self.limits.reach(self.step);
+        for i in 0..self.drones {
+            if !draft.is_free(i, &parent_plan.positions) {
+                continue;
+            }
+            let from = parent_plan.positions[i];
+            let depth = from.dot(normal);
+            if depth < -0.01 || depth >= transit.offset - 1e-3 {
+                continue;
+            }
+            let retreating = depth > 0.01;
+            let threatened = retreating || {
+                let mut near = false;
+                draft.grid.for_each_near(from, watch, |u| {
+                    near |= draft.tracked.get(u as usize)
+                        && draft.plan.positions[u as usize].distance(from) < watch;
+                });
+                near
+            };
+            if !threatened {
+                continue;
+            }
+            let hold = self.hold_after(parent_plan, i);
+            let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
+            let to = from + normal * (transit.offset - depth).min(reach);
+            let mv = DelayedMove {
+                from,
+                to,
+                delay: hold as f32,
+            };
+            if !draft.blocks_open_pixel(to, clearance)
+                && self
+                    .first_conflict(
+                        &parent_plan.positions,
+                        &draft.plan,
+                        &draft.grid,
+                        i as u32,
+                        &mv,
+                    )
+                    .is_none()
+            {
+                draft.move_to(i, to, hold as f32, &parent_plan.positions);
+                draft.own.set(i, true);
+            }
+        }
     }
 
     /// How long drone `i` must hold still at the start of a step out of `plan`'s frame: a drone
@@ -690,6 +782,7 @@ impl Spicomp {
         draft: &mut Draft,
         excluded: &mut FxHashSet<(usize, u32)>,
         report: &mut PlanReport,
+        accept_short: bool,
     ) -> Result<usize, TrialFailure> {
         const ROUNDS: usize = 8;
         let parent_plan = self.plan.get(parent).expect("parent planned").clone();
@@ -732,19 +825,32 @@ impl Spicomp {
                     freed += 1;
                 } else if self.dodge(&parent_plan, draft, flexible, other) {
                     report.dodges += 1;
+                } else if accept_short && draft.tracked.get(other as usize) {
+                    // Degraded: the sprite pixel that cannot get past stays where it is, unshown
+                    // for this frame, rather than the show holding.
+                    let o = other as usize;
+                    draft.tracked.set(o, false);
+                    draft.hopper.set(o, true);
+                    let pixel = draft.plan.pixel_of[o] as usize;
+                    draft.release(o, &parent_plan.positions);
+                    excluded.insert((pixel, other));
+                    freed += 1;
                 } else {
-                    return Err(TrialFailure::Short(
-                        draft.plan.unassigned_pixels().collect(),
-                    ));
+                    return Err(TrialFailure::Boxed {
+                        drone: flexible,
+                        at: parent_plan.positions[flexible as usize],
+                        by: other,
+                    });
                 }
             }
         }
-        if self.draft_conflicts(&parent_plan, draft).is_empty() {
-            Ok(freed)
-        } else {
-            Err(TrialFailure::Short(
-                draft.plan.unassigned_pixels().collect(),
-            ))
+        match self.draft_conflicts(&parent_plan, draft).first() {
+            None => Ok(freed),
+            Some(&(a, b, _)) => Err(TrialFailure::Boxed {
+                drone: a,
+                at: parent_plan.positions[a as usize],
+                by: b,
+            }),
         }
     }
 

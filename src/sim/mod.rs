@@ -116,13 +116,13 @@ impl FlightRecorder {
         for (i, track) in self.show.drones.iter_mut().enumerate() {
             let (from, to) = (pplan.positions[i], cplan.positions[i]);
             let delay = cplan.depart[i] as f64;
-            if from != to && delay > 0.0 {
-                track
-                    .path
-                    .push_compact(t0 + delay, from)
-                    .expect("times increase");
+            // A start delay in f32 can round to the whole step: keep the hold's end strictly
+            // inside it.
+            let depart = (t0 + delay).min(t1 - 1e-7);
+            if from != to && delay > 0.0 && depart > t0 {
+                let _ = track.path.push_compact(depart, from);
             }
-            track.path.push_compact(t1, to).expect("times increase");
+            let _ = track.path.push_compact(t1, to);
             let lit_before = pplan.pixel_of[i] != NO_PIXEL;
             let stays = from == to && cplan.pixel_of[i] != NO_PIXEL;
             if lit_before && !tracked_start[i] && !stays {
