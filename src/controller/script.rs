@@ -153,7 +153,7 @@ impl Driver {
                 let due = engine.open_decision_tick().is_some_and(|t| t <= tick + 1);
                 let roll = splitmix(state);
                 if due
-                    && roll % 2 == 0
+                    && roll.is_multiple_of(2)
                     && let Some(option) = engine.autoplay_choice(splitmix(state))
                 {
                     engine.press(option);

@@ -103,21 +103,21 @@ pub fn show_to_json(show: &Show) -> String {
                     .path
                     .waypoints()
                     .iter()
-                    .map(|w| {
-                        [
-                            round(w.t, 1e6),
+                    .scan(f64::NEG_INFINITY, |last, w| {
+                        Some([
+                            file_time(w.t, last),
                             round(w.position.x as f64, 1e4),
                             round(w.position.y as f64, 1e4),
                             round(w.position.z as f64, 1e4),
-                        ]
+                        ])
                     })
                     .collect(),
                 light: d
                     .lights
                     .iter()
-                    .map(|k| {
+                    .scan(f64::NEG_INFINITY, |last, k| {
                         let [r, g, b] = k.color.0;
-                        [round(k.t, 1e6), r as f64, g as f64, b as f64]
+                        Some([file_time(k.t, last), r as f64, g as f64, b as f64])
                     })
                     .collect(),
             })
@@ -125,43 +125,74 @@ pub fn show_to_json(show: &Show) -> String {
         frames: show
             .frames
             .iter()
-            .map(|f| FileFrame {
-                tick: f.tick,
-                t: round(f.t, 1e6),
-                pixels: f
-                    .pixels
-                    .iter()
-                    .map(|p| {
-                        let [r, g, b] = p.color.0;
-                        [
-                            round(p.position.x as f64, 1e4),
-                            round(p.position.y as f64, 1e4),
-                            round(p.position.z as f64, 1e4),
-                            r as f64,
-                            g as f64,
-                            b as f64,
-                        ]
-                    })
-                    .collect(),
+            .scan(f64::NEG_INFINITY, |last, f| {
+                Some(FileFrame {
+                    tick: f.tick,
+                    t: file_time(f.t, last),
+                    pixels: f
+                        .pixels
+                        .iter()
+                        .map(|p| {
+                            let [r, g, b] = p.color.0;
+                            [
+                                round(p.position.x as f64, 1e4),
+                                round(p.position.y as f64, 1e4),
+                                round(p.position.z as f64, 1e4),
+                                r as f64,
+                                g as f64,
+                                b as f64,
+                            ]
+                        })
+                        .collect(),
+                })
             })
             .collect(),
     };
     serde_json::to_string(&file).expect("show serialises")
 }
 
-/// Rounds to a fixed resolution (0.1 mm, 1 µs) so files are compact and stable.
-fn round(x: f64, per_unit: f64) -> f64 {
-    (x * per_unit).round() / per_unit
+/// A time as written: rounded to 1 µs, but always after `last` (the time written before it),
+/// so that times closer than 1 µs stay in order and the file reads back.
+fn file_time(t: f64, last: &mut f64) -> f64 {
+    let mut written = round(t, 1e6);
+    if written <= *last {
+        written = round(*last + 1e-6, 1e6);
+        if written <= *last {
+            written = last.next_up();
+        }
+    }
+    *last = written;
+    written
 }
 
+/// Rounds to a fixed resolution (0.1 mm, 1 µs) so files are compact and stable.
+/// Numbers too large to scale (|x| past about 1e302) have no digits below that resolution
+/// and are written as they are.
+fn round(x: f64, per_unit: f64) -> f64 {
+    let scaled = x * per_unit;
+    if scaled.is_finite() {
+        scaled.round() / per_unit
+    } else {
+        x
+    }
+}
+
+/// Least `step` a reader accepts, seconds: files round times to 1 µs, and the verifier's work
+/// grows with the number of ticks.
+const MIN_STEP: f64 = 1e-3;
+/// Greatest `limits.max_speed` a reader accepts, m/s (no drone flies near it).
+const MAX_SPEED: f64 = 1000.0;
+/// Least and greatest `limits.safe_distance` a reader accepts, metres: files round coordinates
+/// to 0.1 mm, and no swarm keeps its drones 100 m apart.
+const SAFE_DISTANCE_RANGE: (f64, f64) = (0.01, 100.0);
+
 /// Parses and validates version-1 JSON text. `origin` names the source in error messages.
+///
+/// Every error names `origin` and either the line and column (text that is not JSON) or the
+/// offending field as a JSON path, e.g. `drones[3].path[7]`, with what was expected.
 pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
-    let file: FileShow = serde_json::from_str(text).map_err(|e| ShowFileError::Syntax {
-        path: origin.to_string(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })?;
+    let file: FileShow =
+        serde_json::from_str(text).map_err(|e| explain_parse_error(text, origin, &e))?;
     let invalid = |field: String, message: String| ShowFileError::Invalid {
         path: origin.to_string(),
         field,
@@ -170,7 +201,7 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
     if file.format != FORMAT_NAME {
         return Err(invalid(
             "format".into(),
-            format!("expected \"{FORMAT_NAME}\", found \"{}\"", file.format),
+            format!("expected \"{FORMAT_NAME}\", found {}", quoted(&file.format)),
         ));
     }
     if file.version != FORMAT_VERSION {
@@ -182,23 +213,34 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
             ),
         ));
     }
-    if !(file.step.is_finite() && file.step > 0.0) {
+    if !(file.step.is_finite() && file.step >= MIN_STEP) {
         return Err(invalid(
             "step".into(),
-            format!("expected a positive number of seconds, found {}", file.step),
+            format!(
+                "expected seconds per tick, at least {MIN_STEP}, found {}",
+                num(file.step)
+            ),
         ));
     }
     let limits = &file.limits;
-    for (name, v) in [
-        ("limits.max_speed", limits.max_speed),
-        ("limits.safe_distance", limits.safe_distance),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(invalid(
-                name.into(),
-                format!("expected a positive number, found {v}"),
-            ));
-        }
+    if !(limits.max_speed > 0.0 && limits.max_speed <= MAX_SPEED) {
+        return Err(invalid(
+            "limits.max_speed".into(),
+            format!(
+                "expected a speed in m/s above 0 and at most {MAX_SPEED}, found {}",
+                num(limits.max_speed)
+            ),
+        ));
+    }
+    let (lo, hi) = SAFE_DISTANCE_RANGE;
+    if !(limits.safe_distance >= lo && limits.safe_distance <= hi) {
+        return Err(invalid(
+            "limits.safe_distance".into(),
+            format!(
+                "expected a distance in metres from {lo} to {hi}, found {}",
+                num(limits.safe_distance)
+            ),
+        ));
     }
     let mut drones = Vec::with_capacity(file.drones.len());
     let mut ids = rustc_hash::FxHashSet::default();
@@ -206,7 +248,7 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
         if !ids.insert(d.id.as_str()) {
             return Err(invalid(
                 format!("drones[{i}].id"),
-                format!("drone id \"{}\" is used twice", d.id),
+                format!("drone id {} is used twice", quoted(&d.id)),
             ));
         }
         drones.push(read_drone(d, i).map_err(|(f, m)| invalid(f, m))?);
@@ -223,17 +265,20 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
             return Err(invalid(
                 format!("frames[{i}].t"),
                 format!(
-                    "frames must be in order of time: {} after {}",
-                    f.t,
-                    file.frames[i - 1].t
+                    "frames must be in order of time: t = {} comes after t = {}",
+                    num(f.t),
+                    num(file.frames[i - 1].t)
                 ),
             ));
         }
         let mut pixels = Vec::with_capacity(f.pixels.len());
         for (j, p) in f.pixels.iter().enumerate() {
             let field = || format!("frames[{i}].pixels[{j}]");
-            let position = finite_position(p[0], p[1], p[2])
-                .ok_or_else(|| invalid(field(), "position is not finite".into()))?;
+            let position = finite_position(p[0], p[1], p[2]).ok_or_else(|| {
+                let [x, y, z] = [p[0], p[1], p[2]].map(num);
+                let message = format!("position ({x}, {y}, {z}) is not finite (or past ±3.4e38)");
+                invalid(field(), message)
+            })?;
             let color = color(p[3], p[4], p[5]).map_err(|m| invalid(field(), m))?;
             pixels.push(Pixel::new(position, color));
         }
@@ -254,6 +299,314 @@ pub fn show_from_json(text: &str, origin: &str) -> Result<Show, ShowFileError> {
     })
 }
 
+/// Turns serde's error into one that names the field (for JSON of the wrong shape) or the line,
+/// column and nearby text (for text that is not JSON), without repeating serde's location.
+fn explain_parse_error(text: &str, origin: &str, e: &serde_json::Error) -> ShowFileError {
+    use serde_json::error::Category;
+    let path = origin.to_string();
+    if text.trim().is_empty() {
+        return ShowFileError::Syntax {
+            path,
+            line: 1,
+            column: 1,
+            message: "the file is empty; expected a swarmcade.show JSON object".into(),
+        };
+    }
+    if e.classify() == Category::Data
+        && let Ok(value) = serde_json::from_str::<serde_json::Value>(text)
+        && let Err((field, message)) = check_shape(&value)
+    {
+        return ShowFileError::Invalid {
+            path,
+            field,
+            message,
+        };
+    }
+    // serde_json's message ends with " at line L column C", which the error says already.
+    let full = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    // One line, whatever the file holds: serde quotes keys and strings unescaped.
+    let mut message: String = full
+        .strip_suffix(&suffix)
+        .unwrap_or(&full)
+        .chars()
+        .flat_map(|c| match c.is_control() {
+            true => c.escape_default().collect::<Vec<_>>(),
+            false => vec![c],
+        })
+        .collect();
+    match e.classify() {
+        Category::Eof => message.push_str(": the file ends early (is it truncated?)"),
+        Category::Syntax => {
+            let near = nearby(text, e.line(), e.column());
+            let token = at_error(text, e.line(), e.column()).trim_start();
+            let lower = token.get(..4).unwrap_or(token).to_ascii_lowercase();
+            if ["nan", "-nan", "inf", "-inf", "+inf"]
+                .iter()
+                .any(|w| lower.starts_with(w))
+            {
+                message.push_str(
+                    ": NaN and Infinity are not JSON numbers; the format needs finite numbers",
+                );
+            }
+            if !near.is_empty() {
+                message.push_str(&format!(" (near `{near}`)"));
+            }
+        }
+        _ => {}
+    }
+    ShowFileError::Syntax {
+        path,
+        line: e.line().max(1),
+        // serde_json says column 0 for an error at a line's end (its newline).
+        column: e.column().max(1),
+        message,
+    }
+}
+
+/// The text around line `line`, column `column` (1-based, in bytes, as serde_json counts) on
+/// one line: up to ten characters before and ten from there on.
+fn nearby(text: &str, line: usize, column: usize) -> String {
+    let Some(row) = text.split('\n').nth(line.saturating_sub(1)) else {
+        return String::new();
+    };
+    let boundary = |mut at: usize| {
+        at = at.min(row.len());
+        while !row.is_char_boundary(at) {
+            at -= 1;
+        }
+        at
+    };
+    let at = boundary(column.saturating_sub(1));
+    let from = boundary(at.saturating_sub(10));
+    let to = boundary(at + 10);
+    row[from..to]
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect::<String>()
+        .trim()
+        .to_string()
+}
+
+/// Text from line `line`, column `column` on (where serde_json stopped).
+fn at_error(text: &str, line: usize, column: usize) -> &str {
+    let row = text.split('\n').nth(line.saturating_sub(1)).unwrap_or("");
+    let mut at = column.saturating_sub(1).min(row.len());
+    while !row.is_char_boundary(at) {
+        at -= 1;
+    }
+    &row[at..]
+}
+
+/// A string from the file, quoted and escaped, cut at 40 characters.
+fn quoted(s: &str) -> String {
+    match s.char_indices().nth(40) {
+        Some((cut, _)) => format!("{:?}…", &s[..cut]),
+        None => format!("{s:?}"),
+    }
+}
+
+/// A number as people read it: plain when moderate, in exponent form when tiny or huge.
+fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e12).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+type Shape = Result<(), (String, String)>;
+
+/// What a JSON value is, for "expected …, found …".
+fn kind(v: &serde_json::Value) -> String {
+    use serde_json::Value;
+    match v {
+        Value::Null => "null".into(),
+        Value::Bool(b) => b.to_string(),
+        Value::Number(n) => format!("the number {n}"),
+        Value::String(s) => format!("the string {}", quoted(s)),
+        Value::Array(a) => format!("an array of {} values", a.len()),
+        Value::Object(_) => "an object".into(),
+    }
+}
+
+/// Checks the JSON value against the layout of a show file (types, required and unknown
+/// fields), naming the first field that does not fit. Content rules (order of times, colour
+/// ranges, …) are checked after parsing; this only explains why parsing failed.
+fn check_shape(v: &serde_json::Value) -> Shape {
+    let top = object(
+        v,
+        "",
+        &["format", "version", "step", "limits", "drones", "frames"],
+        &[],
+    )?;
+    string(&top["format"], "format")?;
+    whole(&top["version"], "version", u32::MAX as u64)?;
+    number(&top["step"], "step")?;
+    let limits = object(
+        &top["limits"],
+        "limits",
+        &["max_speed", "safe_distance"],
+        &[],
+    )?;
+    number(&limits["max_speed"], "limits.max_speed")?;
+    number(&limits["safe_distance"], "limits.safe_distance")?;
+    for (i, d) in array(&top["drones"], "drones")?.iter().enumerate() {
+        let field = format!("drones[{i}]");
+        let d = object(d, &field, &["id", "path"], &["light"])?;
+        string(&d["id"], &format!("{field}.id"))?;
+        for (j, w) in array(&d["path"], &format!("{field}.path"))?
+            .iter()
+            .enumerate()
+        {
+            numbers(w, &format!("{field}.path[{j}]"), "[t, x, y, z]", 4)?;
+        }
+        if let Some(light) = d.get("light") {
+            for (j, k) in array(light, &format!("{field}.light"))?.iter().enumerate() {
+                numbers(k, &format!("{field}.light[{j}]"), "[t, r, g, b]", 4)?;
+            }
+        }
+    }
+    for (i, f) in array(&top["frames"], "frames")?.iter().enumerate() {
+        let field = format!("frames[{i}]");
+        let f = object(f, &field, &["tick", "t", "pixels"], &[])?;
+        whole(&f["tick"], &format!("{field}.tick"), u64::MAX)?;
+        number(&f["t"], &format!("{field}.t"))?;
+        for (j, p) in array(&f["pixels"], &format!("{field}.pixels"))?
+            .iter()
+            .enumerate()
+        {
+            numbers(p, &format!("{field}.pixels[{j}]"), "[x, y, z, r, g, b]", 6)?;
+        }
+    }
+    Ok(())
+}
+
+/// The JSON path of `key` in `parent`: `parent.key`, or `parent["key"]` for a key that is not
+/// a plain name (empty, spaces, quotes, …).
+fn join(parent: &str, key: &str) -> String {
+    let plain = key
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && key.len() <= 40;
+    match (plain, parent.is_empty()) {
+        (true, true) => key.to_string(),
+        (true, false) => format!("{parent}.{key}"),
+        (false, _) => {
+            let shown: String = key.chars().take(40).collect();
+            format!("{parent}[{shown:?}]")
+        }
+    }
+}
+
+/// `v` as an object with every `required` key, no keys outside `required` and `optional`.
+fn object<'a>(
+    v: &'a serde_json::Value,
+    field: &str,
+    required: &[&str],
+    optional: &[&str],
+) -> Result<&'a serde_json::Map<String, serde_json::Value>, (String, String)> {
+    let name = if field.is_empty() {
+        "(the file)"
+    } else {
+        field
+    };
+    let Some(map) = v.as_object() else {
+        return Err((
+            name.into(),
+            format!("expected an object, found {}", kind(v)),
+        ));
+    };
+    let fields = || {
+        required
+            .iter()
+            .chain(optional)
+            .copied()
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if let Some(key) = map
+        .keys()
+        .find(|k| !required.contains(&k.as_str()) && !optional.contains(&k.as_str()))
+    {
+        return Err((
+            join(field, key),
+            format!("unknown field (expected only {})", fields()),
+        ));
+    }
+    if let Some(key) = required.iter().find(|k| !map.contains_key(**k)) {
+        return Err((join(field, key), "missing; it is required".into()));
+    }
+    Ok(map)
+}
+
+fn array<'a>(
+    v: &'a serde_json::Value,
+    field: &str,
+) -> Result<&'a [serde_json::Value], (String, String)> {
+    v.as_array().map(Vec::as_slice).ok_or_else(|| {
+        (
+            field.into(),
+            format!("expected an array, found {}", kind(v)),
+        )
+    })
+}
+
+fn string(v: &serde_json::Value, field: &str) -> Shape {
+    match v.is_string() {
+        true => Ok(()),
+        false => Err((
+            field.into(),
+            format!("expected a string, found {}", kind(v)),
+        )),
+    }
+}
+
+fn number(v: &serde_json::Value, field: &str) -> Shape {
+    match v.is_number() {
+        true => Ok(()),
+        false => Err((
+            field.into(),
+            format!("expected a number, found {}", kind(v)),
+        )),
+    }
+}
+
+fn whole(v: &serde_json::Value, field: &str, max: u64) -> Shape {
+    match v.as_u64() {
+        Some(n) if n <= max => Ok(()),
+        _ => Err((
+            field.into(),
+            format!("expected a whole number from 0 to {max}, found {}", kind(v)),
+        )),
+    }
+}
+
+/// `v` as an array of exactly `n` numbers, laid out as `layout`.
+fn numbers(v: &serde_json::Value, field: &str, layout: &str, n: usize) -> Shape {
+    let values = array(v, field).map_err(|(f, _)| {
+        (
+            f,
+            format!("expected {layout} ({n} numbers), found {}", kind(v)),
+        )
+    })?;
+    if values.len() != n {
+        return Err((
+            field.into(),
+            format!(
+                "expected {layout} ({n} numbers), found {} values",
+                values.len()
+            ),
+        ));
+    }
+    for (k, x) in values.iter().enumerate() {
+        number(x, &format!("{field}[{k}]"))?;
+    }
+    Ok(())
+}
+
 fn read_drone(d: &FileDrone, i: usize) -> Result<DroneTrack, (String, String)> {
     if d.path.is_empty() {
         return Err((
@@ -272,11 +625,15 @@ fn read_drone(d: &FileDrone, i: usize) -> Result<DroneTrack, (String, String)> {
     let path = Trajectory::new(waypoints).map_err(|e| match e {
         TrajectoryError::NotIncreasing { index, t, previous } => (
             format!("drones[{i}].path[{index}]"),
-            format!("t = {t} must be after the previous waypoint's t = {previous}"),
+            format!(
+                "t = {} must be after the previous waypoint's t = {}",
+                num(t),
+                num(previous)
+            ),
         ),
         TrajectoryError::NotFinite { index } => (
             format!("drones[{i}].path[{index}]"),
-            "time or position is not finite".into(),
+            "time or position is not a finite number (or beyond ±3.4e38)".into(),
         ),
     })?;
     let mut lights = Vec::with_capacity(d.light.len());
@@ -290,8 +647,8 @@ fn read_drone(d: &FileDrone, i: usize) -> Result<DroneTrack, (String, String)> {
                 field(),
                 format!(
                     "t = {} must be after the previous key's t = {}",
-                    k[0],
-                    d.light[j - 1][0]
+                    num(k[0]),
+                    num(d.light[j - 1][0])
                 ),
             ));
         }
@@ -312,7 +669,8 @@ fn color(r: f64, g: f64, b: f64) -> Result<Rgb, String> {
             Ok(v as u8)
         } else {
             Err(format!(
-                "colour channel {v} is not an integer from 0 to 255"
+                "colour channel {} is not an integer from 0 to 255",
+                num(v)
             ))
         }
     };
@@ -321,11 +679,34 @@ fn color(r: f64, g: f64, b: f64) -> Result<Rgb, String> {
 
 /// Reads and validates a show file.
 pub fn read_show(path: &Path) -> Result<Show, ShowFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ShowFileError::Io {
+    let origin = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| ShowFileError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    show_from_json(&text, &path.display().to_string())
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let (line, column) = line_column(bytes, at);
+        ShowFileError::Syntax {
+            path: origin.clone(),
+            line,
+            column,
+            message: "not UTF-8 text: a show file is JSON (is this a show file?)".into(),
+        }
+    })?;
+    show_from_json(&text, &origin)
+}
+
+/// 1-based line and column of byte `at`.
+fn line_column(bytes: &[u8], at: usize) -> (usize, usize) {
+    let before = &bytes[..at.min(bytes.len())];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    (line, before.len() - start + 1)
 }
 
 /// Writes a show file atomically: to a temporary file beside it, then renamed, so a failed
@@ -345,7 +726,11 @@ pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ShowFile
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "show".into());
     let tmp = path.with_file_name(format!(".{name}.partial"));
-    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::write(&tmp, bytes).map_err(|e| {
+        // A write that failed half-way (disk full) must not leave its partial file behind.
+        let _ = std::fs::remove_file(&tmp);
+        io(e)
+    })?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         io(e)

@@ -103,13 +103,16 @@ impl Sprite {
             path: path.to_path_buf(),
             source,
         })?;
-        let image = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
-            .map_err(|e| SpriteError::Decode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?
-            .to_rgba8();
-        let (width, height) = image.dimensions();
+        let decode = |e: image::ImageError| SpriteError::Decode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let reader = || {
+            image::ImageReader::with_format(std::io::Cursor::new(&bytes), image::ImageFormat::Png)
+        };
+        // The size is read from the header first, so a huge (or hostile) image is refused
+        // before anything is decoded.
+        let (width, height) = reader().into_dimensions().map_err(decode)?;
         if width > Self::MAX_SIDE || height > Self::MAX_SIDE {
             return Err(SpriteError::TooLarge {
                 path: path.to_path_buf(),
@@ -118,6 +121,8 @@ impl Sprite {
                 max: Self::MAX_SIDE,
             });
         }
+        let image = reader().decode().map_err(decode)?.to_rgba8();
+        let height = image.height();
         let mut pixels = Vec::new();
         for (x, y, p) in image.enumerate_pixels() {
             let [r, g, b, a] = p.0;
