@@ -51,6 +51,10 @@ pub struct EngineArgs {
     /// Replan time budget per tick, milliseconds.
     #[arg(long, default_value_t = 100.0)]
     pub budget_ms: f64,
+    /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
+    /// serve so the game goes on (degraded, safe). Off by default: the swarm holds instead.
+    #[arg(long)]
+    pub degrade_after: Option<u32>,
 }
 
 impl InputArgs {
@@ -164,6 +168,9 @@ pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
     }
 }
 
+/// The largest swarm accepted (the largest show flown had about 15,900 drones).
+pub const MAX_DRONES: usize = 100_000;
+
 /// Builds the engine for a game from the shared options.
 pub fn build_engine(
     game: Arc<dyn Game>,
@@ -186,12 +193,23 @@ pub fn build_engine(
                 ticks + engine.buffer as u64,
                 &limits,
             )?;
-            (pixels as f64 * ratio).ceil() as usize
+            (pixels as f64 * ratio).min(1e9).ceil() as usize
         }
         (None, None) => game.default_drones(),
     };
     if engine.buffer == 0 {
         bail!("--buffer 0: the frame buffer needs at least 1 tick (try --buffer 12)");
+    }
+    if !(engine.budget_ms.is_finite() && engine.budget_ms > 0.0 && engine.budget_ms <= 60_000.0) {
+        bail!(
+            "--budget-ms {}: give a time budget from 0 to 60000 ms (the tick is 100 ms)",
+            engine.budget_ms
+        );
+    }
+    if drones > MAX_DRONES {
+        bail!(
+            "{drones} drones is more than this engine flies ({MAX_DRONES}); use --drones {MAX_DRONES} or fewer"
+        );
     }
     let mut config = EngineConfig {
         drones,
@@ -203,6 +221,7 @@ pub fn build_engine(
     };
     config.planner.trial_max = engine.trial_max.max(1);
     config.planner.backward_search = !engine.no_backward;
+    config.degrade_after_held = engine.degrade_after;
     Engine::new(game, config).context("cannot start the game")
 }
 

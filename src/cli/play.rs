@@ -129,6 +129,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         anyhow::bail!(swarmcade::render::RenderError::NoDisplay);
     }
     let game = find_game(&args.game)?;
+    let mut args = args;
+    // A player would rather see a pixel missing for a moment than a frozen game.
+    args.engine.degrade_after.get_or_insert(5);
     let engine = build_engine(game.clone(), &args.swarm, &args.engine, 600)?;
     let app = PlayApp {
         game,

@@ -51,11 +51,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         (None, Some(r)) => bail!("--ratio {r}: γ must be at least 1, e.g. --ratio 1.5"),
         (None, None) => (args.pixels, None),
     };
+    if args.buffer == 0 {
+        bail!("--buffer 0: the frame buffer needs at least 1 tick (try --buffer 12)");
+    }
+    if pixels > super::common::MAX_DRONES || drones.is_some_and(|n| n > super::common::MAX_DRONES) {
+        bail!("at most {} drones (and pixels)", super::common::MAX_DRONES);
+    }
     let scene = Shapes::for_pixels(pixels, 1, 1);
     let drones = match drones {
         Some(n) => n,
         None => {
-            let max = probe_max_pixels(&scene, args.seed, args.ticks, &Limits::default())?;
+            let probe = args.ticks + args.buffer as u64;
+            let max = probe_max_pixels(&scene, args.seed, probe, &Limits::default())?;
             (max as f64 * args.ratio.unwrap_or(1.5)).ceil() as usize
         }
     };

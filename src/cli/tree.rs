@@ -51,6 +51,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.options == 0 || args.options > 6 {
         bail!("--options {}: choose 1 to 6 options", args.options);
     }
+    if args.decide_every == 0 {
+        bail!("--decide-every 0: decisions need at least 1 tick between them (try 3)");
+    }
+    if let Some(&o) = args.branch.iter().find(|&&o| o >= args.options) {
+        bail!(
+            "--branch: option {o} does not exist (options are 0 to {})",
+            args.options - 1
+        );
+    }
+    if args.drones > super::common::MAX_DRONES {
+        bail!(
+            "--drones {}: at most {} drones",
+            args.drones,
+            super::common::MAX_DRONES
+        );
+    }
     let scene = Shapes::for_pixels(args.drones * 2 / 3, args.options, args.decide_every);
     let mut config = EngineConfig {
         drones: args.drones,

@@ -54,6 +54,10 @@ pub struct EngineConfig {
     /// Ticks the opening frame is held before the game starts, while hidden drones take their
     /// places (they start at random safe places).
     pub lead_in_ticks: u64,
+    /// After holding this many ticks in a row (the buffer dry), let frames go short of the
+    /// pixels the planner cannot serve so the game goes on, degraded but safe. `None`: hold as
+    /// long as it takes (every flown frame then complete).
+    pub degrade_after_held: Option<u32>,
 }
 
 impl Default for EngineConfig {
@@ -70,12 +74,10 @@ impl Default for EngineConfig {
             tree_limit: 4000,
             verify_steps: true,
             lead_in_ticks: 10,
+            degrade_after_held: None,
         }
     }
 }
-
-/// Ticks the swarm may hold in a row (the buffer dry) before frames may go short instead.
-pub const MAX_HELD_TICKS: u32 = 5;
 
 /// Default frame buffer depth in ticks (1.2 s at 0.1 s ticks): deep enough that hidden drones
 /// can cross a typical display region before the frame that needs them, shallow enough that
@@ -628,7 +630,11 @@ impl Engine {
     /// the pixels the planner cannot serve, so the game goes on (degraded, reported, safe).
     fn note_held_tick(&mut self) {
         self.held_in_a_row += 1;
-        if self.held_in_a_row >= MAX_HELD_TICKS {
+        if self
+            .config
+            .degrade_after_held
+            .is_some_and(|limit| self.held_in_a_row >= limit)
+        {
             let until = self.current_tick() + self.config.buffer_depth as u64;
             self.planner.allow_short_until(until);
             self.stats.degraded_spells += 1;
