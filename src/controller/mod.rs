@@ -122,7 +122,7 @@ pub enum EngineError {
     },
     /// The frame tree would exceed the configured limit.
     #[error(
-        "the frame tree for a {depth}-tick buffer has {frames} frames, over the limit of {limit}; use a smaller buffer (--buffer {suggested_depth}) or raise the limit"
+        "the frame tree for a {depth}-tick buffer grows past the limit of {limit} frames ({frames} frames at {suggested_depth} ticks deep); use a buffer of at most {suggested_depth} ticks, decide less often, or raise the limit"
     )]
     TreeTooLarge {
         /// Frames it would have.
@@ -918,20 +918,13 @@ impl Engine {
     }
 
     fn tree_too_large(&self) -> EngineError {
-        // Frames grow about geometrically with depth: scale the depth down to fit.
-        let frames = self.tree.len();
-        let depth = self.config.buffer_depth;
-        let mut suggested = depth;
-        let mut estimate = frames as f64;
-        while suggested > 1 && estimate > self.config.tree_limit as f64 {
-            suggested -= 1;
-            estimate /= (frames as f64).powf(1.0 / depth.max(1) as f64);
-        }
+        // The depth fully built before the limit hit is one that fits.
+        let reached = self.tree.depth().saturating_sub(1) as u32;
         EngineError::TreeTooLarge {
-            frames,
+            frames: self.tree.len(),
             limit: self.config.tree_limit,
-            depth,
-            suggested_depth: suggested,
+            depth: self.config.buffer_depth,
+            suggested_depth: reached.max(1),
         }
     }
 
