@@ -122,7 +122,7 @@ pub enum EngineError {
     },
     /// The frame tree would exceed the configured limit.
     #[error(
-        "the frame tree for a {depth}-tick buffer grows past the limit of {limit} frames ({frames} frames at {suggested_depth} ticks deep); use a buffer of at most {suggested_depth} ticks, decide less often, or raise the limit"
+        "the frame tree for a {depth}-tick buffer goes over the limit of {limit} frames ({frames} frames at {suggested_depth} ticks deep); use --buffer {suggested_depth} or less, decide less often, or raise the limit"
     )]
     TreeTooLarge {
         /// Frames it would have.
