@@ -21,6 +21,9 @@ pub struct Args {
     engine: EngineArgs,
     #[command(flatten)]
     failures: FailArgs,
+    /// When the window closes, export the flown show to Skybrush (.skyc).
+    #[arg(long)]
+    skyc: Option<std::path::PathBuf>,
 }
 
 /// The running game as the window sees it.
@@ -35,6 +38,21 @@ struct PlayApp {
     last_now: Option<f64>,
     paused: bool,
     drones: Vec<DroneVisual>,
+    skyc: Option<std::path::PathBuf>,
+}
+
+impl Drop for PlayApp {
+    /// The window closed: export what was flown, if asked to.
+    fn drop(&mut self) {
+        if let Some(path) = &self.skyc {
+            let (show, _) = self.engine.finished_show();
+            let options = swarmcade::export::SkycOptions::default();
+            match swarmcade::export::write_skyc(&show, path, &options) {
+                Ok(_) => println!("wrote {}", path.display()),
+                Err(e) => eprintln!("error: {e}"),
+            }
+        }
+    }
 }
 
 impl PlayApp {
@@ -143,6 +161,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         last_now: None,
         paused: false,
         drones: Vec::new(),
+        skyc: args.skyc,
     };
     run_window(Box::new(app), RenderOptions::default())?;
     Ok(ExitCode::SUCCESS)
