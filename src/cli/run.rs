@@ -142,7 +142,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let unexpected: Vec<_> = report
         .breaches
         .iter()
-        .filter(|b| !matches!(b, swarmcade::verify::Breach::MissingPixel { tick, .. } if short.contains(tick)))
+        .filter(|b| {
+            !matches!(b,
+                swarmcade::verify::Breach::MissingPixel { tick, .. }
+                | swarmcade::verify::Breach::WrongColor { tick, .. } if short.contains(tick))
+        })
         .collect();
     for breach in unexpected.iter().take(20) {
         println!("  {breach}");

@@ -264,6 +264,18 @@ impl Spicomp {
         }
         self.short_until = Some(self.short_until.map_or(short_until, |s| s.max(short_until)));
         let root = tree.root();
+        // From now on the lost drones show nothing, starting with the frame being shown.
+        if let Some(root_plan) = self.plan.get_mut(root) {
+            for &d in drones {
+                let Some(&pixel) = root_plan.pixel_of.get(d as usize) else {
+                    continue;
+                };
+                if pixel != NO_PIXEL {
+                    root_plan.drone_of[pixel as usize] = NO_DRONE;
+                    root_plan.pixel_of[d as usize] = NO_PIXEL;
+                }
+            }
+        }
         let Some(root_plan) = self.plan.get(root) else {
             return;
         };
