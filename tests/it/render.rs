@@ -387,3 +387,51 @@ fn timing() {
         println!("{label}: {:.1} ms/frame", t.elapsed().as_secs_f64() * 100.0);
     }
 }
+
+/// The demo games, compiled as the binary compiles them.
+#[path = "../../games/mod.rs"]
+#[allow(dead_code)]
+mod catalog;
+
+/// A game played headless by its bot for `ticks` ticks, as the audience sees it then. The tick
+/// budget is lifted so the planner's result (and so the picture) cannot depend on how busy the
+/// machine is.
+fn game_view(name: &str, ticks: u64) -> (Vec<DroneVisual>, Camera) {
+    use swarmcade::controller::{Driver, Engine, EngineConfig, run_headless};
+    let game = catalog::by_name(name).expect("a demo game");
+    let config = EngineConfig {
+        drones: game.default_drones(),
+        seed: 2,
+        tick_budget: std::time::Duration::from_secs(60),
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(game, config).expect("the game starts");
+    run_headless(&mut engine, &mut Driver::Autoplay(2), ticks, |_, _| {});
+    let (show, _) = engine.finished_show();
+    let mut drones = Vec::new();
+    swarmcade::render::sample_show(
+        &show,
+        engine.current_tick() as f64 * show.step + 0.02,
+        &mut drones,
+    );
+    let (lo, hi) = engine.canvas().bounds();
+    let (_, park) = engine.canvas().parking();
+    let camera = Camera::audience(lo, glam::Vec3::new(hi.x, park.y, hi.z));
+    (drones, camera)
+}
+
+/// Two games at a fixed moment. Tolerance: `Tolerance::SOFTWARE` (channels within 16 counts in
+/// all but 0.5 % of pixels), the measured spread between lavapipe and llvmpipe.
+#[test]
+fn game_screenshots_match_their_references() {
+    for (name, ticks) in [("breakout", 40), ("invaders", 30)] {
+        let (drones, camera) = game_view(name, ticks);
+        let mut r = renderer(320, 180, RenderOptions::default());
+        let image = r.render(&Scene::new(&drones, camera)).expect("renders");
+        assert_snapshot(
+            snapshot_path(&format!("game_{name}")),
+            &image,
+            Tolerance::SOFTWARE,
+        );
+    }
+}
