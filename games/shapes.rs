@@ -166,7 +166,7 @@ impl Game for Shapes {
     }
 
     fn decision(&self, world: &World) -> Option<Decision> {
-        if self.options < 2 || world.tick % self.decide_every != 0 {
+        if self.options < 2 || !world.tick.is_multiple_of(self.decide_every) {
             return None;
         }
         const LABELS: [&str; 6] = ["wait", "fire", "fire 2", "fire 3", "fire 4", "fire 5"];

@@ -10,17 +10,20 @@ mod games;
 mod play;
 #[cfg(not(feature = "render"))]
 #[path = "no_render.rs"]
+#[allow(clippy::duplicate_mod)]
 mod play;
 #[cfg(feature = "render")]
 mod record;
 #[cfg(not(feature = "render"))]
 #[path = "no_render.rs"]
+#[allow(clippy::duplicate_mod)]
 mod record;
 mod run;
 #[cfg(feature = "render")]
 mod screenshot;
 #[cfg(not(feature = "render"))]
 #[path = "no_render.rs"]
+#[allow(clippy::duplicate_mod)]
 mod screenshot;
 mod sequence;
 mod tree;

@@ -312,7 +312,7 @@ impl Engine {
             Err(e) => return Err(EngineError::Formation(e)),
         };
         let mut params = config.planner.clone();
-        params.seed = config.seed ^ 0x51c0_4b;
+        params.seed = config.seed ^ 0x0051_c04b;
         params.transit = Some(crate::planner::TransitPlane {
             normal: glam::Vec3::Y,
             offset: canvas.transit_offset(),

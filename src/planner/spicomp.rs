@@ -383,10 +383,7 @@ impl Spicomp {
         // of the tree is still planned.
         let mut given_up: FxHashSet<FrameId> = FxHashSet::default();
         let mut first_error = None;
-        loop {
-            let Some(frame) = self.next_unplanned(tree, &given_up) else {
-                break;
-            };
+        while let Some(frame) = self.next_unplanned(tree, &given_up) {
             if let Some(budget) = self.params.time_budget
                 && start.elapsed() > budget
             {

@@ -36,7 +36,7 @@ impl Game for Slider {
         ));
     }
     fn decision(&self, world: &World) -> Option<Decision> {
-        (world.tick % 2 == 0).then(|| Decision {
+        world.tick.is_multiple_of(2).then(|| Decision {
             options: vec!["stay", "go"],
             default: 0,
         })

@@ -47,7 +47,9 @@ fn random_tree(seed: u64, depth: u32, lead: u32) -> FrameTree {
     let (w, h) = (3, 2);
     let sprite = w * h;
     let mut tree = FrameTree::new(frame((0.0, 2.0), w, h, &[]), 0, 0.1);
-    let mut frontier: Vec<(FrameId, f32, Vec<(i32, i32)>)> = vec![(tree.root(), 0.0, vec![])];
+    // Each leaf with its sprite's x and its dots.
+    type Leaf = (FrameId, f32, Vec<(i32, i32)>);
+    let mut frontier: Vec<Leaf> = vec![(tree.root(), 0.0, vec![])];
     let mut state = seed;
     let mut roll = move || {
         state = state
@@ -58,7 +60,7 @@ fn random_tree(seed: u64, depth: u32, lead: u32) -> FrameTree {
     for tick in 0..lead + depth {
         let mut next = Vec::new();
         for (leaf, x, dots) in frontier {
-            let decide = tick >= lead && (tick - lead) % 3 == 0;
+            let decide = tick >= lead && (tick - lead).is_multiple_of(3);
             let options = if decide { 2 } else { 1 };
             for o in 0..options {
                 let nx = if tick >= lead { x + 0.2 } else { x };
@@ -185,9 +187,9 @@ fn replanning_an_unchanged_tree_reuses_the_plan() {
 #[test]
 fn too_few_drones_is_a_clear_error() {
     let tree = random_tree(1, 2, 0);
-    let err = planner_for(&tree, 3, 1)
-        .err()
-        .expect("3 drones cannot show 6 pixels");
+    let Err(err) = planner_for(&tree, 3, 1) else {
+        panic!("3 drones cannot show 6 pixels");
+    };
     assert!(err.to_string().contains("only 3 drones"), "{err}");
 }
 
