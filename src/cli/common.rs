@@ -157,6 +157,26 @@ pub fn play_with_failures(
     }
 }
 
+/// Prints a tick whose replan failed or that held, and why (the `--verbose` line).
+pub fn print_troubled_tick(tick: &swarmcade::controller::TickReport) {
+    if tick.missed || tick.paused {
+        println!(
+            "tick {}: {:.1} ms{}{}",
+            tick.tick,
+            tick.planning.as_secs_f64() * 1e3,
+            if tick.paused {
+                ", held (buffer dry)"
+            } else {
+                ""
+            },
+            tick.error
+                .as_deref()
+                .map(|e| format!(", {e}"))
+                .unwrap_or_default()
+        );
+    }
+}
+
 /// Finds a game by name, with the list of names when there is none.
 pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
     match crate::games::by_name(name) {

@@ -55,21 +55,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         &args.failures,
         args.ticks,
         |_, tick| {
-            if verbose && (tick.missed || tick.paused) {
-                println!(
-                    "tick {}: {:.1} ms{}{}",
-                    tick.tick,
-                    tick.planning.as_secs_f64() * 1e3,
-                    if tick.paused {
-                        ", held (buffer dry)"
-                    } else {
-                        ""
-                    },
-                    tick.error
-                        .as_deref()
-                        .map(|e| format!(", {e}"))
-                        .unwrap_or_default()
-                );
+            if verbose {
+                super::common::print_troubled_tick(tick);
             }
         },
     );
@@ -138,20 +125,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     // Missing pixels at the reported short frames are expected; anything else is a breach.
-    let short: Vec<u64> = stats.short_frames.iter().map(|&(t, _)| t).collect();
-    let unexpected: Vec<_> = report
-        .breaches
-        .iter()
-        .filter(|b| {
-            !matches!(b,
-                swarmcade::verify::Breach::MissingPixel { tick, .. }
-                | swarmcade::verify::Breach::WrongColor { tick, .. } if short.contains(tick))
-        })
-        .collect();
+    let short = !stats.short_frames.is_empty();
+    let unexpected = engine.unexpected_breaches(&report);
     for breach in unexpected.iter().take(20) {
         println!("  {breach}");
     }
-    if !short.is_empty() && unexpected.is_empty() {
+    if short && unexpected.is_empty() {
         println!(
             "{} (all of them pixels missing at the reported short frames)",
             report.verdict_line()

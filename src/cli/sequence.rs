@@ -76,21 +76,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut engine = Engine::new(Arc::new(scene), config)?;
     let verbose = args.verbose;
     run_headless(&mut engine, &mut Driver::Idle, args.ticks, |_, tick| {
-        if verbose && (tick.missed || tick.paused) {
-            println!(
-                "tick {}: {:.1} ms{}{}",
-                tick.tick,
-                tick.planning.as_secs_f64() * 1e3,
-                if tick.paused {
-                    ", held (buffer dry)"
-                } else {
-                    ""
-                },
-                tick.error
-                    .as_deref()
-                    .map(|e| format!(", {e}"))
-                    .unwrap_or_default()
-            );
+        if verbose {
+            super::common::print_troubled_tick(tick);
         }
     });
     summarize(&engine, args.ticks, args.export.as_ref())

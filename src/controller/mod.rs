@@ -423,6 +423,24 @@ impl Engine {
         (recorder.into_show(), tracking)
     }
 
+    /// The breaches of a flight report other than the pixels missing (or left dark under a
+    /// lost drone) at the frames this engine reports it flew short.
+    pub fn unexpected_breaches<'r>(
+        &self,
+        report: &'r crate::verify::Report,
+    ) -> Vec<&'r crate::verify::Breach> {
+        let short: Vec<u64> = self.stats.short_frames.iter().map(|&(t, _)| t).collect();
+        report
+            .breaches
+            .iter()
+            .filter(|b| {
+                !matches!(b,
+                    crate::verify::Breach::MissingPixel { tick, .. }
+                    | crate::verify::Breach::WrongColor { tick, .. } if short.contains(tick))
+            })
+            .collect()
+    }
+
     /// Verifies the whole flight so far with the independent verifier.
     pub fn verify_flight(&self) -> crate::verify::Report {
         let (show, tracking) = self.finished_show();

@@ -176,11 +176,7 @@ fn lost_drones_hold_still_and_the_show_stays_safe() {
         assert!(track.color_at(at + 0.5).is_dark(), "d{d} is dark once lost");
     }
     let report = e.verify_flight();
-    let short: Vec<u64> = e.stats().short_frames.iter().map(|&(t, _)| t).collect();
-    for b in &report.breaches {
-        let expected = matches!(b,
-            swarmcade::verify::Breach::MissingPixel { tick, .. }
-            | swarmcade::verify::Breach::WrongColor { tick, .. } if short.contains(tick));
-        assert!(expected, "unexpected breach after drone loss: {b}");
+    for b in e.unexpected_breaches(&report) {
+        panic!("unexpected breach: {b}");
     }
 }

@@ -39,17 +39,8 @@ fn fly(game: &Arc<dyn Game>, press: Option<(&str, u64)>, ticks: u64) -> Engine {
     // Safe always; complete except for frames the engine reports it flew short (degraded after
     // holding too long).
     let report = engine.verify_flight();
-    let short: Vec<u64> = engine
-        .stats()
-        .short_frames
-        .iter()
-        .map(|&(t, _)| t)
-        .collect();
-    for b in &report.breaches {
-        let excused = matches!(b,
-            swarmcade::verify::Breach::MissingPixel { tick, .. }
-            | swarmcade::verify::Breach::WrongColor { tick, .. } if short.contains(tick));
-        assert!(excused, "{b}");
+    for b in engine.unexpected_breaches(&report) {
+        panic!("unexpected breach: {b}");
     }
     engine
 }
