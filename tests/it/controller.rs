@@ -176,7 +176,10 @@ fn lost_drones_hold_still_and_the_show_stays_safe() {
         assert!(track.color_at(at + 0.5).is_dark(), "d{d} is dark once lost");
     }
     let report = e.verify_flight();
-    for b in e.unexpected_breaches(&report) {
-        panic!("unexpected breach: {b}");
-    }
+    let unexpected = e.unexpected_breaches(&report);
+    assert!(
+        unexpected.is_empty(),
+        "unexpected breach: {}",
+        unexpected[0]
+    );
 }

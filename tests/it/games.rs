@@ -39,9 +39,12 @@ fn fly(game: &Arc<dyn Game>, press: Option<(&str, u64)>, ticks: u64) -> Engine {
     // Safe always; complete except for frames the engine reports it flew short (degraded after
     // holding too long).
     let report = engine.verify_flight();
-    for b in engine.unexpected_breaches(&report) {
-        panic!("unexpected breach: {b}");
-    }
+    let unexpected = engine.unexpected_breaches(&report);
+    assert!(
+        unexpected.is_empty(),
+        "unexpected breach: {}",
+        unexpected[0]
+    );
     engine
 }
 
