@@ -79,6 +79,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     config.planner.backward_search = !args.no_backward;
     let started = Instant::now();
     let engine = Engine::new(Arc::new(scene), config).context("cannot plan the tree")?;
+    if let Some(error) = engine.opening_error() {
+        bail!("cannot plan the tree: {error}");
+    }
     let planning = started.elapsed();
     let tree = engine.tree();
     let plan = engine.planner().contingency_plan();

@@ -245,6 +245,17 @@ struct Pending {
     at: f64,
 }
 
+/// How far ahead of a held formation the first frame the planner could not reach is kept at
+/// most: time enough to bring a hidden drone from parking to almost any pixel.
+const HOLD_LEAD_TICKS: u32 = 10;
+
+/// Held copies inserted when the buffer first runs dry (short stalls stay short; the lead
+/// grows towards [`HOLD_LEAD_TICKS`] while the planner keeps failing).
+const FIRST_HOLD_TICKS: u32 = 4;
+
+/// Fresh starts of the opening plan, with other seeds, after the first falls short.
+const OPENING_RESTARTS: u32 = 4;
+
 /// A game being flown: Algorithm 1 around a [`Game`].
 pub struct Engine {
     game: Arc<dyn Game>,
@@ -262,6 +273,8 @@ pub struct Engine {
     held_in_a_row: u32,
     /// Held copies of a frame inserted while the buffer was dry.
     held_copies: rustc_hash::FxHashSet<FrameId>,
+    /// Why the opening frames could not all be planned, if they could not.
+    opening_error: Option<PlanError>,
 }
 
 impl Engine {
@@ -294,6 +307,7 @@ impl Engine {
             ParkingVolume {
                 min: parking_min,
                 max: parking_max,
+                cluster: canvas.config().parking_cluster,
             },
             // Parked drones keep a little over the planner's clearance apart, so a drone can
             // leave the parking plane straight back without brushing its neighbours.
@@ -317,10 +331,11 @@ impl Engine {
             normal: glam::Vec3::Y,
             offset: canvas.transit_offset(),
             lanes: canvas.config().transit_lanes,
-            lane_spacing: canvas.transit_offset(),
+            lane_spacing: 2.0 * canvas.transit_offset(),
+            parking: canvas.parking().0.y,
         });
         params.time_budget = None;
-        let planner = Spicomp::new(&tree, root_plan.clone(), limits, params);
+        let planner = Spicomp::new(&tree, root_plan.clone(), limits, params.clone());
         let hold = config.planner.hold_fraction as f64 * config.step;
         let recorder = FlightRecorder::new(
             &tree.node(root).frame,
@@ -344,18 +359,64 @@ impl Engine {
             forced_failures: 0,
             held_in_a_row: 0,
             held_copies: Default::default(),
+            opening_error: None,
             config,
         };
         engine.fill_buffer(true)?;
         engine.check_drone_count()?;
-        engine
-            .planner
-            .plan(&engine.tree)
-            .map_err(EngineError::InitialPlan)?;
+        engine.plan_opening(root_plan, params)?;
         let mut params = engine.planner.params().clone();
         params.time_budget = Some(engine.config.tick_budget);
         engine.planner.set_params(params);
         Ok(engine)
+    }
+
+    /// Plans the opening frames before the show starts. A sampling planner that falls short
+    /// by a pixel may well succeed with other samples, so a failed opening is planned again
+    /// from scratch with other seeds (deterministically) a few times. Errors no sample can
+    /// fix (too few drones, sprites too fast) refuse the game; if every restart falls short
+    /// the show starts anyway with what was planned (it holds where the plan runs out) and
+    /// [`Engine::opening_error`] says why.
+    fn plan_opening(
+        &mut self,
+        root_plan: FramePlan,
+        params: PlannerParams,
+    ) -> Result<(), EngineError> {
+        let limits = self.config.limits;
+        let mut best: Option<(usize, Spicomp, PlanError)> = None;
+        for restart in 0..=OPENING_RESTARTS {
+            if restart > 0 {
+                let reseeded = PlannerParams {
+                    seed: params.seed.wrapping_add(restart as u64 * 0x9e37_79b9),
+                    ..params.clone()
+                };
+                self.planner = Spicomp::new(&self.tree, root_plan.clone(), limits, reseeded);
+            }
+            match self.planner.plan(&self.tree) {
+                Ok(_) => return Ok(()),
+                Err(
+                    e @ (PlanError::Unreachable { .. }
+                    | PlanError::Boxed { .. }
+                    | PlanError::OutOfTime { .. }),
+                ) => {
+                    let unplanned = self.planner.unplanned(&self.tree);
+                    if best.as_ref().is_none_or(|b| unplanned < b.0) {
+                        best = Some((unplanned, self.planner.clone(), e));
+                    }
+                }
+                Err(e) => return Err(EngineError::InitialPlan(e)),
+            }
+        }
+        if let Some((_, planner, error)) = best {
+            self.planner = planner;
+            self.opening_error = Some(error);
+        }
+        Ok(())
+    }
+
+    /// Why the opening frames could not all be planned before the show, if they could not.
+    pub fn opening_error(&self) -> Option<&PlanError> {
+        self.opening_error.as_ref()
     }
 
     fn check_drone_count(&mut self) -> Result<(), EngineError> {
@@ -584,6 +645,7 @@ impl Engine {
                 self.fly(root, next);
                 if held {
                     self.note_held_tick();
+                    self.keep_hold_lead();
                 } else {
                     self.held_in_a_row = 0;
                 }
@@ -789,11 +851,7 @@ impl Engine {
             .live_children(root)
             .next()
             .is_some_and(|c| self.tree.node(c).frame == self.tree.node(root).frame);
-        let copies = if next_is_copy {
-            1
-        } else {
-            (self.config.buffer_depth / 2).clamp(1, 6)
-        };
+        let copies = if next_is_copy { 1 } else { FIRST_HOLD_TICKS };
         let chain = self
             .tree
             .insert_hold_chain(root, copies)
@@ -820,6 +878,38 @@ impl Engine {
         );
         if let Ok(removed) = self.tree.advance_root(first) {
             self.forget(&removed);
+        }
+    }
+
+    /// While the swarm holds and the frame after the held copies still has no plan, keeps
+    /// that frame [`HOLD_LEAD_TICKS`] ahead, so the planner is not left ever less time to bring
+    /// hidden drones to it (a relocation from parking takes several ticks).
+    fn keep_hold_lead(&mut self) {
+        let mut last_copy = self.tree.root();
+        let mut copies = 0;
+        let first_real = loop {
+            match self.tree.next_effective(last_copy) {
+                Some(f) if self.held_copies.contains(&f) => {
+                    last_copy = f;
+                    copies += 1;
+                }
+                other => break other,
+            }
+        };
+        let Some(first_real) = first_real else {
+            return;
+        };
+        if copies >= HOLD_LEAD_TICKS || self.planner.frame_plan(first_real).is_some() {
+            return;
+        }
+        // Two more for the one just flown: the lead grows while the planner keeps failing.
+        let more = (HOLD_LEAD_TICKS - copies).min(2);
+        if let Ok(chain) = self.tree.insert_hold_chain(last_copy, more) {
+            let world = self.worlds[&last_copy].clone();
+            for f in chain {
+                self.worlds.insert(f, world.clone());
+                self.held_copies.insert(f);
+            }
         }
     }
 

@@ -19,12 +19,16 @@ pub struct CanvasConfig {
     /// Distance behind the display of the transit plane, where hidden drones travel sideways,
     /// metres. At least the safe distance, so nothing crossing there brushes the display.
     pub transit_gap: f32,
-    /// Number of transit planes, one transit gap apart; the parking plane is one gap behind
-    /// the last.
+    /// Number of transit planes. The parking plane is two transit gaps behind the display;
+    /// the first transit plane lies halfway, the second one gap behind the parking plane
+    /// (so crossing traffic there meets no parked drones), further ones two gaps apart.
     pub transit_lanes: u32,
     /// Depth of the parking volume behind the transit plane where hidden drones start, metres
     /// (0: a single plane, which lets a drone leave it straight back without passing others).
     pub parking_depth: f32,
+    /// Hidden drones start parked within this distance (sideways) of the first frame's pixels,
+    /// where there is room, metres; 0 spreads them over the whole parking volume.
+    pub parking_cluster: f32,
 }
 
 impl CanvasConfig {
@@ -35,8 +39,9 @@ impl CanvasConfig {
             bottom: 20.0,
             audience_distance: 120.0,
             transit_gap: 1.035 * limits.safe_distance,
-            transit_lanes: 1,
+            transit_lanes: 2,
             parking_depth: 0.0,
+            parking_cluster: 4.0 * limits.safe_distance * std::f32::consts::SQRT_2,
         }
     }
 }
@@ -88,10 +93,10 @@ impl SkyCanvas {
         (lo, hi)
     }
 
-    /// The parking volume behind the transit planes, one transit gap further back.
+    /// The parking volume, two transit gaps behind the display.
     pub fn parking(&self) -> (Vec3, Vec3) {
         let (lo, hi) = self.bounds();
-        let near = (self.config.transit_lanes as f32 + 1.0) * self.config.transit_gap;
+        let near = 2.0 * self.config.transit_gap;
         // A margin around the display, so pixels at its edges have hidden drones on all sides.
         let margin = 3.0 * self.config.spacing;
         let floor = (lo.z - margin).max(self.safe_distance * 2.0);

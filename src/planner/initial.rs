@@ -15,11 +15,15 @@ pub struct ParkingVolume {
     pub min: Vec3,
     /// High corner.
     pub max: Vec3,
+    /// Hidden drones are placed within this distance (across the volume, ignoring its depth)
+    /// of a random pixel of the first frame, where there is room: sprites and the bullets they
+    /// fire need drones near them, not spread over the whole sky. 0: uniform over the volume.
+    pub cluster: f32,
 }
 
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
-/// placed uniformly at random in `parking`, at least `spacing` (itself at least the safe
-/// distance) from every other drone. Errors if there are fewer drones than pixels or the volume
+/// placed at random in `parking` (most near the root's pixels, see [`ParkingVolume::cluster`]), at
+/// least `spacing` (itself at least the safe distance) from every other drone. Errors if there are fewer drones than pixels or the volume
 /// is too full.
 pub fn initial_formation(
     root: &Frame,
@@ -48,12 +52,28 @@ pub fn initial_formation(
     let attempts_per_drone = 200;
     while positions.len() < drones {
         let mut placed = false;
-        for _ in 0..attempts_per_drone {
-            let candidate = Vec3::new(
+        for attempt in 0..attempts_per_drone {
+            let mut candidate = Vec3::new(
                 rng.random_range(parking.min.x..=parking.max.x),
                 rng.random_range(parking.min.y..=parking.max.y),
                 rng.random_range(parking.min.z..=parking.max.z),
             );
+            // Two in three near a pixel (while there is room there), the rest anywhere, so no
+            // corner of the sky is far from a hidden drone.
+            let clustered = !positions.len().is_multiple_of(3);
+            if parking.cluster > 0.0
+                && clustered
+                && !root.is_empty()
+                && attempt < attempts_per_drone / 2
+            {
+                let near = root.pixels()[rng.random_range(0..root.len())].position;
+                let (r, a) = (
+                    parking.cluster * rng.random::<f32>().sqrt(),
+                    rng.random::<f32>() * std::f32::consts::TAU,
+                );
+                candidate.x = (near.x + r * a.cos()).clamp(parking.min.x, parking.max.x);
+                candidate.z = (near.z + r * a.sin()).clamp(parking.min.z, parking.max.z);
+            }
             let mut free = true;
             grid.for_each_near(candidate, clearance, |j| {
                 free &= positions[j as usize].distance(candidate) >= clearance;

@@ -68,6 +68,9 @@ pub struct TransitPlane {
     pub lanes: u32,
     /// Distance between lanes, metres (at least the safe distance).
     pub lane_spacing: f32,
+    /// Offset along the normal of the plane where idle drones park: drones left idle between
+    /// the display and this plane go back to it.
+    pub parking: f32,
 }
 
 impl Default for PlannerParams {

@@ -24,6 +24,7 @@ use glam::Vec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rustc_hash::{FxHashMap, FxHashSet};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// What one call of [`Spicomp::plan`] did.
@@ -41,6 +42,9 @@ pub struct PlanReport {
     pub trials: u32,
     /// Times the search went back to re-plan a parent frame.
     pub backtracks: u32,
+    /// Planned subtrees sent back for planning again because a relocation changed a drone's
+    /// state where they fork off.
+    pub replans: u32,
     /// Wall-clock time of the call.
     pub elapsed: Duration,
 }
@@ -75,7 +79,15 @@ enum Undo {
         drone: u32,
         was: bool,
     },
+    /// An intent added to a frame.
+    Intent { frame: FrameId },
 }
+
+/// How far below a frame the planner looks for pixels that pre-positioned drones wait for.
+const LOOKAHEAD_TICKS: u64 = 8;
+
+/// Most planned subtrees one call may send back for planning again.
+const MAX_REPLANS_PER_CALL: u32 = 512;
 
 /// Why one trial failed.
 enum TrialFailure {
@@ -108,6 +120,22 @@ struct Draft {
     /// The frame's pixel positions, for keeping idle drones off pixels still to be served.
     pixels: Vec<Vec3>,
     pixel_grid: SpatialHash,
+    /// Planned subtrees off the branch to plan again once this frame is committed (a
+    /// relocation changed a drone's state at their fork).
+    replan: Vec<FrameId>,
+    /// Drones flying on along a relocation planned in another branch (given up first when
+    /// they conflict with anything).
+    continuing: BitSet,
+    /// Where the frames just below this one need fresh drones (pixels no drone carries in):
+    /// an idle drone waiting there, pre-positioned, stays.
+    upcoming: Upcoming,
+}
+
+/// Positions of pixels coming up that need fresh drones, with their broad phase.
+#[derive(Clone, Debug)]
+struct Upcoming {
+    grid: SpatialHash,
+    positions: Vec<Vec3>,
 }
 
 /// The SPICOMP planner, holding the contingency plan it maintains across calls.
@@ -125,6 +153,10 @@ pub struct Spicomp {
     lost: BitSet,
     /// Frames up to this tick may be planned short of pixels (after a drone loss).
     short_until: Option<u64>,
+    /// How many more planned subtrees this call may send back for planning again.
+    replans_left: u32,
+    /// Relocations under way at a frame: in a child planned later, the drone flies on.
+    intents: FxHashMap<FrameId, Vec<Arc<Relocation>>>,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -134,6 +166,20 @@ struct Relocation {
     drone: u32,
     start: Vec3,
     points: Vec<(f64, Vec3)>,
+    /// What the drone does in each planned subtree hanging off the branch after it starts
+    /// moving.
+    off_path: Vec<(FrameId, OffPath)>,
+}
+
+/// A relocating drone in a planned subtree that forks off the branch while it is under way.
+#[derive(Copy, Clone, Debug)]
+enum OffPath {
+    /// It flies the same relocation there too and waits at the target.
+    Follow,
+    /// It stops where it is at the fork and holds there.
+    HoldAt(Vec3),
+    /// The subtree is planned again, from the drone's state at the fork.
+    Replan,
 }
 
 impl Relocation {
@@ -148,8 +194,11 @@ impl Relocation {
         }
         let i = p.partition_point(|w| w.0 <= t);
         let (a, b) = (p[i - 1], p[i]);
+        if a.1 == b.1 {
+            return a.1; // a hold: exactly still, so the step shows no phantom motion
+        }
         let s = ((t - a.0) / (b.0 - a.0)) as f32;
-        a.1.lerp(b.1, s)
+        a.1 + (b.1 - a.1) * s
     }
 
     /// The step from `t0` to `t0 + step` as a delayed straight move.
@@ -205,6 +254,8 @@ impl Spicomp {
             undo_log: Vec::new(),
             lost: BitSet::new(drones),
             short_until: None,
+            replans_left: 0,
+            intents: FxHashMap::default(),
             params,
         };
         let root = tree.root();
@@ -318,6 +369,7 @@ impl Spicomp {
         for &f in removed {
             self.plan.remove(f);
             self.aux.remove(&f);
+            self.intents.remove(&f);
         }
     }
 
@@ -331,6 +383,7 @@ impl Spicomp {
         while let Some(f) = stack.pop() {
             self.plan.remove(f);
             self.aux.remove(&f);
+            self.intents.remove(&f);
             stack.extend(tree.live_children(f));
         }
     }
@@ -377,6 +430,7 @@ impl Spicomp {
         self.aux.retain(|&f, _| tree.contains(f));
         self.refresh_subtree_bits(tree);
         let mut report = PlanReport::default();
+        self.replans_left = MAX_REPLANS_PER_CALL;
         let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
         let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
         // Frames given up on in this call: their subtrees wait for the next call, while the rest
@@ -502,6 +556,7 @@ impl Spicomp {
             });
         }
         let path = tree.path_from_root(parent);
+        let upcoming = self.upcoming_hops(tree, frame);
         let mut last_short = Vec::new();
         let mut last_boxed = None;
         let may_be_short = self.short_until.is_some_and(|t| node.tick <= t);
@@ -515,9 +570,9 @@ impl Spicomp {
                 report.relocations,
                 report.dodges,
             );
-            match self.try_frame(tree, frame, &path, report, accept_short) {
+            match self.try_frame(tree, frame, &path, report, accept_short, &upcoming) {
                 Ok(draft) => {
-                    self.commit(frame, &path, draft);
+                    report.replans += self.commit(tree, frame, &path, draft);
                     self.undo_log.clear();
                     return Ok(());
                 }
@@ -563,6 +618,7 @@ impl Spicomp {
         path: &[FrameId],
         report: &mut PlanReport,
         accept_short: bool,
+        upcoming: &Upcoming,
     ) -> Result<Draft, TrialFailure> {
         let parent = *path.last().expect("path ends at the parent");
         let node = tree.node(frame);
@@ -582,11 +638,15 @@ impl Spicomp {
                 }
                 g
             },
+            replan: Vec::new(),
+            continuing: BitSet::new(self.drones),
+            upcoming: upcoming.clone(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
+        self.continue_relocations(tree, frame, parent, &mut draft);
+        self.retreat_idle(parent, &mut draft, true);
         let mut pending: Vec<usize> = draft.plan.unassigned_pixels().collect();
         let mut excluded: FxHashSet<(usize, u32)> = FxHashSet::default();
-        self.retreat_idle(parent, &mut draft);
         const ROUNDS: usize = 4;
         for round in 0..ROUNDS {
             report.forward_assignments +=
@@ -610,11 +670,78 @@ impl Spicomp {
             report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
             pending = draft.plan.unassigned_pixels().collect();
         }
+        // Drones still idle go back to parking only now, so a drone on its way back can still
+        // serve a pixel that reappears where it is.
+        self.retreat_idle(parent, &mut draft, false);
         if pending.is_empty() || accept_short {
             Ok(draft)
         } else {
             Err(TrialFailure::Short(pending))
         }
+    }
+
+    /// The pixels that need a fresh drone (none carries them in) in the frames up to
+    /// [`LOOKAHEAD_TICKS`] below `frame`.
+    fn upcoming_hops(&self, tree: &FrameTree, frame: FrameId) -> Upcoming {
+        let mut hops = Upcoming {
+            grid: SpatialHash::new(1.0),
+            positions: Vec::new(),
+        };
+        let last_tick = tree.node(frame).tick + LOOKAHEAD_TICKS;
+        let mut stack: Vec<FrameId> = tree.live_children(frame).collect();
+        while let Some(g) = stack.pop() {
+            let node = tree.node(g);
+            if node.tick > last_tick {
+                continue;
+            }
+            let mut carried = vec![false; node.frame.len()];
+            for w in &node.tracking {
+                carried[w.end as usize] = true;
+            }
+            for (k, p) in node.frame.pixels().iter().enumerate() {
+                if !carried[k] {
+                    hops.grid.insert(p.position, hops.positions.len() as u32);
+                    hops.positions.push(p.position);
+                }
+            }
+            stack.extend(tree.live_children(g));
+        }
+        hops
+    }
+
+    /// Drones relocating at the parent fly on along their relocation (planned in another
+    /// branch before this frame existed), and show a pixel of this frame waiting where they
+    /// arrive. Conflicts are resolved with the rest of the draft.
+    fn continue_relocations(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+    ) {
+        let Some(intents) = self.intents.get(&parent) else {
+            return;
+        };
+        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        let t_parent = tree.time(parent);
+        for r in intents {
+            let i = r.drone as usize;
+            let on_course = r.at(t_parent).distance(parent_positions[i]) < 1e-4;
+            if !on_course || !draft.is_free(i, parent_positions) {
+                continue;
+            }
+            let mv = r.step_move(t_parent, self.step);
+            if mv.to != parent_positions[i] {
+                draft.move_to(i, mv.to, mv.delay, parent_positions);
+                draft.own.set(i, true);
+                draft.continuing.set(i, true);
+            }
+            if let Some(pixel) = draft.open_pixel_at(mv.to) {
+                draft.plan.assign(pixel, i);
+                draft.own.set(i, true);
+            }
+        }
+        let _ = frame;
     }
 
     /// Tracked pixels keep their drone and follow their straight line.
@@ -651,27 +778,40 @@ impl Spicomp {
         Ok(())
     }
 
-    /// Idle drones in the display plane that a tracked sprite is coming near back out towards
-    /// the transit plane, a step at a time (and keep going once started), so sprites never
-    /// corner drones left behind by hops or by pixels gone off the canvas.
-    fn retreat_idle(&self, parent: FrameId, draft: &mut Draft) {
+    /// Idle drones between the display and the parking plane go back to parking, a step at a
+    /// time (and keep going once started): drones left in the display by hops would corner
+    /// tracked sprites, and drones left in the transit plane would block its traffic. Drones
+    /// idle in the display plane start back only when a tracked sprite comes near (they may
+    /// still serve the next hop of a bullet at distance zero). A drone whose spot behind is
+    /// taken slides sideways on its way in.
+    ///
+    /// With `early` (before the forward search) only drones standing in the display plane
+    /// near a tracked sprite start back, and none a pixel of this frame could use where it
+    /// stands; the rest go after the pixels are served, so a drone on its way back can still
+    /// take a pixel that reappears where it is.
+    fn retreat_idle(&self, parent: FrameId, draft: &mut Draft, early: bool) {
         let Some(transit) = self.params.transit else {
             return;
         };
         let parent_plan = self.plan.get(parent).expect("parent planned");
         let normal = transit.normal.normalize_or_zero();
+        let parking = transit.parking;
         let clearance = self.clearance();
         let watch = clearance + 3.0 * self.limits.reach(self.step);
+        let (side_a, side_b) = normal.any_orthonormal_pair();
         for i in 0..self.drones {
             if !draft.is_free(i, &parent_plan.positions) {
                 continue;
             }
             let from = parent_plan.positions[i];
             let depth = from.dot(normal);
-            if depth < -0.01 || depth >= transit.offset - 1e-3 {
+            if depth < -0.01 || depth >= parking - 1e-3 {
                 continue;
             }
             let retreating = depth > 0.01;
+            if early && (retreating || draft.open_pixel_near(from, self.limits.reach(self.step))) {
+                continue;
+            }
             let threatened = retreating || {
                 let mut near = false;
                 draft.grid.for_each_near(from, watch, |u| {
@@ -680,28 +820,50 @@ impl Spicomp {
                 });
                 near
             };
-            if !threatened {
+            if !threatened || draft.awaits_hop(from) {
                 continue;
             }
             let hold = self.hold_after(parent_plan, i);
             let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
-            let to = from + normal * (transit.offset - depth).min(reach);
-            let mv = DelayedMove {
-                from,
-                to,
-                delay: hold as f32,
-            };
-            if !draft.blocks_open_pixel(to, clearance)
-                && self
-                    .first_conflict(
-                        &parent_plan.positions,
-                        &draft.plan,
-                        &draft.grid,
-                        i as u32,
-                        &mv,
-                    )
-                    .is_none()
-            {
+            // Straight back first; where that is taken, back and sideways at once.
+            let full_back = (parking - depth).min(reach);
+            let mut targets = vec![from + normal * full_back];
+            for back in [full_back, 0.7 * full_back, 0.4 * full_back] {
+                let sideways = (reach * reach - back * back).max(0.0).sqrt() * 0.95;
+                if sideways < 0.05 {
+                    continue;
+                }
+                for dir in [
+                    side_a,
+                    -side_a,
+                    side_b,
+                    -side_b,
+                    (side_a + side_b).normalize(),
+                    (side_a - side_b).normalize(),
+                    (side_b - side_a).normalize(),
+                    -(side_a + side_b).normalize(),
+                ] {
+                    targets.push(from + normal * back + dir * sideways);
+                }
+            }
+            let chosen = targets.into_iter().find(|&to| {
+                let mv = DelayedMove {
+                    from,
+                    to,
+                    delay: hold as f32,
+                };
+                !draft.blocks_open_pixel(to, clearance)
+                    && self
+                        .first_conflict(
+                            &parent_plan.positions,
+                            &draft.plan,
+                            &draft.grid,
+                            i as u32,
+                            &mv,
+                        )
+                        .is_none()
+            });
+            if let Some(to) = chosen {
                 draft.move_to(i, to, hold as f32, &parent_plan.positions);
                 draft.own.set(i, true);
             }
@@ -804,6 +966,20 @@ impl Spicomp {
             let mut handled = FxHashSet::default();
             for (a, b, distance) in conflicts {
                 if handled.contains(&a) || handled.contains(&b) {
+                    continue;
+                }
+                // A drone flying on along another branch's relocation simply stops instead.
+                if let Some(c) = [a, b]
+                    .into_iter()
+                    .find(|&c| draft.continuing.get(c as usize))
+                {
+                    handled.insert(c);
+                    draft.continuing.set(c as usize, false);
+                    let pixel = draft.plan.pixel_of[c as usize];
+                    draft.release(c as usize, &parent_plan.positions);
+                    if pixel != NO_PIXEL {
+                        freed += 1;
+                    }
                     continue;
                 }
                 let (ta, tb) = (draft.tracked.get(a as usize), draft.tracked.get(b as usize));
@@ -1175,7 +1351,7 @@ impl Spicomp {
                 if let Some(relocation) =
                     self.find_relocation(tree, frame, path, &times, draft, i, j, start, ready, q)
                 {
-                    self.apply_relocation(tree, frame, path, &times, draft, j, &relocation, p);
+                    self.apply_relocation(tree, path, &times, draft, j, &relocation, p);
                     served += 1;
                     break;
                 }
@@ -1254,12 +1430,14 @@ impl Spicomp {
                     let depart = depart_late - shift as f64 * self.step;
                     let t_a = depart + na * self.step;
                     let t_b = t_a + nb * self.step;
+                    // Leaving early, the drone comes in at once and waits at the pixel, dark
+                    // (pre-positioned), rather than blocking the transit plane.
                     candidates.push(waypoints(&[
                         (ready, start),
                         (depart, start),
                         (t_a, a_end),
                         (t_b, c_start),
-                        (t_frame - nc * self.step, c_start),
+                        (t_b + nc * self.step, target),
                         (t_frame, target),
                     ]));
                 }
@@ -1286,8 +1464,13 @@ impl Spicomp {
                 drone,
                 start,
                 points,
+                off_path: Vec::new(),
             })
-            .find(|r| self.relocation_is_safe(tree, frame, path, times, draft, from_index, r))
+            .find_map(|mut r| {
+                r.off_path =
+                    self.relocation_is_safe(tree, frame, path, times, draft, from_index, &r)?;
+                Some(r)
+            })
     }
 
     fn relocation_is_safe(
@@ -1299,14 +1482,14 @@ impl Spicomp {
         draft: &Draft,
         from_index: usize,
         r: &Relocation,
-    ) -> bool {
+    ) -> Option<Vec<(FrameId, OffPath)>> {
         let step = self.step;
         // Steps along the branch, into path frames after the earliest free one.
         for j in from_index + 1..path.len() {
             let g = path[j];
             let mv = r.step_move(times[j - 1], step);
             if mv.speed(step as f32) > self.limits.max_speed {
-                return false;
+                return None;
             }
             let parent_positions = &self.plan.get(path[j - 1]).expect("planned").positions;
             let plan_g = self.plan.get(g).expect("planned");
@@ -1314,7 +1497,7 @@ impl Spicomp {
                 .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
                 .is_some()
             {
-                return false;
+                return None;
             }
         }
         // The last step, into the frame being planned.
@@ -1329,60 +1512,105 @@ impl Spicomp {
                 .first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
                 .is_some()
         {
-            return false;
+            return None;
         }
-        // Branches hanging off the path after the earliest free frame: the drone was idle there;
-        // it now flies the same relocation in them too and then waits at the target, where those
-        // branches often need a drone as well (the same pixel in a sibling branch).
-        let mut safe = true;
-        self.for_each_off_path(tree, frame, path, from_index, |g, _| {
-            if !safe {
-                return;
+        // Subtrees hanging off the path after the earliest free frame: the drone was idle
+        // there. It flies the same relocation in them too and then waits at the target, where
+        // those branches often need a drone as well (the same pixel in a sibling branch); or,
+        // where that is not safe, it stops at the fork and holds there.
+        let mut modes = Vec::new();
+        for (j, root) in self.off_path_roots(tree, frame, path, from_index) {
+            let frames = self.planned_subtree(tree, root);
+            let idle = |g: FrameId| {
+                let parent_of_g = tree.node(g).parent().expect("off-path frames have parents");
+                let before = &self.plan.get(parent_of_g).expect("planned").positions;
+                let plan_g = self.plan.get(g).expect("planned");
+                plan_g.positions[r.drone as usize] == r.start && before[r.drone as usize] == r.start
+            };
+            if !frames.iter().all(|&g| idle(g)) {
+                return None;
             }
-            let plan_g = self.plan.get(g).expect("planned");
-            let parent_of_g = tree.node(g).parent().expect("off-path frames have parents");
-            let parent_positions = &self.plan.get(parent_of_g).expect("planned").positions;
-            let idle_before = plan_g.positions[r.drone as usize] == r.start
-                && parent_positions[r.drone as usize] == r.start;
-            let mv = r.step_move(tree.time(g) - step, step);
-            if !idle_before
-                || self
-                    .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
-                    .is_some()
+            let relocation_safe = frames.iter().all(|&g| {
+                let mv = r.step_move(tree.time(g) - step, step);
+                self.safe_in_frame(tree, g, r.drone, &mv)
+            });
+            if relocation_safe {
+                modes.push((root, OffPath::Follow));
+                continue;
+            }
+            let fork = r.at(times[j]);
+            let hold = DelayedMove {
+                from: fork,
+                to: fork,
+                delay: 0.0,
+            };
+            // Only parked or at the target: a drone stopped between the planes would block
+            // the transit traffic of that subtree for good.
+            let target = r.points.last().expect("relocations have points").1;
+            let at_rest = fork == r.start || fork == target;
+            if at_rest
+                && frames
+                    .iter()
+                    .all(|&g| self.safe_in_frame(tree, g, r.drone, &hold))
             {
-                safe = false;
+                modes.push((root, OffPath::HoldAt(fork)));
+            } else if self.may_replan(tree, root, draft) {
+                modes.push((root, OffPath::Replan));
+            } else {
+                return None;
             }
-        });
-        safe
+        }
+        Some(modes)
     }
 
-    /// Calls `f(g, j)` for every planned frame `g` in a subtree hanging off the path at path
-    /// index `j > from_index` (children of `path[j]` not on the path, and their descendants).
-    fn for_each_off_path(
+    /// Whether `mv`, drone `v`'s motion in the step into planned frame `g`, keeps clear of
+    /// every other drone's motion in that step.
+    fn safe_in_frame(&self, tree: &FrameTree, g: FrameId, v: u32, mv: &DelayedMove) -> bool {
+        let parent = tree
+            .node(g)
+            .parent()
+            .expect("planned frames below the root");
+        let parent_positions = &self.plan.get(parent).expect("planned").positions;
+        let plan_g = self.plan.get(g).expect("planned");
+        self.first_conflict(parent_positions, plan_g, &self.aux[&g].grid, v, mv)
+            .is_none()
+    }
+
+    /// The planned children of path frames after `from_index` that are not on the path (with
+    /// the path index they hang off).
+    fn off_path_roots(
         &self,
         tree: &FrameTree,
         frame: FrameId,
         path: &[FrameId],
         from_index: usize,
-        mut f: impl FnMut(FrameId, usize),
-    ) {
+    ) -> Vec<(usize, FrameId)> {
+        let mut roots = Vec::new();
         for j in from_index + 1..path.len() {
             let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
-            let mut stack: Vec<FrameId> = tree
-                .live_children(path[j])
-                .filter(|&c| c != next_on_path && self.plan.contains(c))
-                .collect();
-            while let Some(g) = stack.pop() {
-                f(g, j);
-                stack.extend(tree.live_children(g).filter(|&c| self.plan.contains(c)));
-            }
+            roots.extend(
+                tree.live_children(path[j])
+                    .filter(|&c| c != next_on_path && self.plan.contains(c))
+                    .map(|c| (j, c)),
+            );
         }
+        roots
+    }
+
+    /// The planned frames of the subtree under `root` (itself included).
+    fn planned_subtree(&self, tree: &FrameTree, root: FrameId) -> Vec<FrameId> {
+        let mut out = Vec::new();
+        let mut stack = vec![root];
+        while let Some(g) = stack.pop() {
+            out.push(g);
+            stack.extend(tree.live_children(g).filter(|&c| self.plan.contains(c)));
+        }
+        out
     }
 
     fn apply_relocation(
         &mut self,
         tree: &FrameTree,
-        frame: FrameId,
         path: &[FrameId],
         times: &[f64],
         draft: &mut Draft,
@@ -1391,7 +1619,10 @@ impl Spicomp {
         pixel: usize,
     ) {
         let i = r.drone as usize;
+        let intent = Arc::new(r.clone());
+        let arrival = r.points.last().expect("relocations have points").0;
         for j in from_index + 1..path.len() {
+            self.add_intent(path[j], &intent);
             let mv = r.step_move(times[j - 1], self.step);
             let moved = mv.from != mv.to;
             self.write_motion(path[j], r.drone, mv.to, mv.delay);
@@ -1400,9 +1631,26 @@ impl Spicomp {
             }
         }
         let mut shared = Vec::new();
-        self.for_each_off_path(tree, frame, path, from_index, |g, _| {
-            shared.push((g, r.step_move(tree.time(g) - self.step, self.step)));
-        });
+        for &(root, mode) in &r.off_path {
+            if let OffPath::Replan = mode {
+                draft.replan.push(root);
+                continue;
+            }
+            for g in self.planned_subtree(tree, root) {
+                if matches!(mode, OffPath::Follow) && tree.time(g) < arrival - 1e-9 {
+                    self.add_intent(g, &intent);
+                }
+                let mv = match mode {
+                    OffPath::HoldAt(at) => DelayedMove {
+                        from: at,
+                        to: at,
+                        delay: 0.0,
+                    },
+                    _ => r.step_move(tree.time(g) - self.step, self.step),
+                };
+                shared.push((g, mv));
+            }
+        }
         for (g, mv) in shared {
             self.write_motion(g, r.drone, mv.to, mv.delay);
             if mv.from != mv.to {
@@ -1418,6 +1666,12 @@ impl Spicomp {
         draft.move_to(i, last.to, last.delay, parent_positions);
         draft.plan.assign(pixel, i);
         draft.own.set(i, true);
+    }
+
+    /// Records that `r` is under way at `frame` (logged, so a failed trial takes it back).
+    fn add_intent(&mut self, frame: FrameId, r: &Arc<Relocation>) {
+        self.intents.entry(frame).or_default().push(r.clone());
+        self.undo_log.push(Undo::Intent { frame });
     }
 
     /// Rewrites one drone's motion into a committed frame, logging the old one.
@@ -1499,11 +1753,67 @@ impl Spicomp {
                     .expect("aux")
                     .subtree
                     .set(drone as usize, was),
+                Undo::Intent { frame } => {
+                    if let Some(list) = self.intents.get_mut(&frame) {
+                        list.pop();
+                    }
+                }
             }
         }
     }
 
-    fn commit(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
+    /// Whether the planned subtree under `root` may be sent back for planning again: not one
+    /// about to be flown, and only so many per call (two branches could otherwise keep
+    /// undoing each other).
+    fn may_replan(&self, tree: &FrameTree, root: FrameId, draft: &Draft) -> bool {
+        let soonest = tree.node(tree.root()).tick + 3;
+        tree.node(root).tick >= soonest && (draft.replan.len() as u32) < self.replans_left
+    }
+
+    /// Commits a drafted frame; returns how many subtrees it sent back for planning again.
+    fn commit(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        mut draft: Draft,
+    ) -> u32 {
+        let replan = std::mem::take(&mut draft.replan);
+        let parent = *path.last().expect("path ends at the parent");
+        let t_frame = tree.time(frame);
+        let carried: Vec<Arc<Relocation>> = self
+            .intents
+            .get(&parent)
+            .map(|list| {
+                list.iter()
+                    .filter(|r| {
+                        let arrival = r.points.last().expect("points").0;
+                        t_frame < arrival - 1e-9
+                            && draft.plan.positions[r.drone as usize].distance(r.at(t_frame)) < 1e-4
+                    })
+                    .cloned()
+                    .collect()
+            })
+            .unwrap_or_default();
+        if !carried.is_empty() {
+            self.intents.entry(frame).or_default().extend(carried);
+        }
+        self.commit_draft(frame, path, draft);
+        let mut replanned = 0;
+        for root in replan {
+            if tree.contains(root) && self.plan.contains(root) {
+                self.unplan_subtree(tree, root);
+                replanned += 1;
+            }
+        }
+        if replanned > 0 {
+            self.replans_left = self.replans_left.saturating_sub(replanned);
+            self.refresh_subtree_bits(tree);
+        }
+        replanned
+    }
+
+    fn commit_draft(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
         for &f in path {
             self.aux
                 .get_mut(&f)
@@ -1569,6 +1879,39 @@ impl Spicomp {
 }
 
 impl Draft {
+    /// Whether a pixel of this frame without a drone lies within `radius` of `at`.
+    fn open_pixel_near(&self, at: Vec3, radius: f32) -> bool {
+        let mut found = false;
+        self.pixel_grid.for_each_near(at, radius, |p| {
+            found |= self.plan.drone_of[p as usize] == NO_DRONE
+                && self.pixels[p as usize].distance(at) < radius;
+        });
+        found
+    }
+
+    /// A pixel of this frame without a drone, right at `at`.
+    fn open_pixel_at(&self, at: Vec3) -> Option<usize> {
+        let mut found = None;
+        self.pixel_grid.for_each_near(at, 0.01, |p| {
+            if found.is_none()
+                && self.plan.drone_of[p as usize] == NO_DRONE
+                && self.pixels[p as usize].distance(at) < 0.01
+            {
+                found = Some(p as usize);
+            }
+        });
+        found
+    }
+
+    /// Whether a pixel just below needs a fresh drone right at `at`.
+    fn awaits_hop(&self, at: Vec3) -> bool {
+        let mut found = false;
+        self.upcoming.grid.for_each_near(at, 0.05, |k| {
+            found |= self.upcoming.positions[k as usize].distance(at) < 0.05;
+        });
+        found
+    }
+
     /// Whether a drone at `at` would stand within `clearance` of a pixel still without a drone.
     fn blocks_open_pixel(&self, at: Vec3, clearance: f32) -> bool {
         let mut blocks = false;

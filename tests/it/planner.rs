@@ -98,6 +98,7 @@ fn planner_for(tree: &FrameTree, drones: usize, seed: u64) -> Result<Spicomp, Pl
         ParkingVolume {
             min: Vec3::new(-4.0, 3.1, 18.0),
             max: Vec3::new(16.0, 3.1, 40.0),
+            cluster: 0.0,
         },
         1.6,
         seed,
@@ -108,7 +109,8 @@ fn planner_for(tree: &FrameTree, drones: usize, seed: u64) -> Result<Spicomp, Pl
             normal: Vec3::Y,
             offset: 1.55,
             lanes: 1,
-            lane_spacing: 1.55,
+            lane_spacing: 3.1,
+            parking: 3.1,
         }),
         ..PlannerParams::default()
     };

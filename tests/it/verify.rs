@@ -584,6 +584,7 @@ fn engine_show(seed: u64, ticks: u64) -> (Show, Vec<TrackingSpec>) {
     let parking = ParkingVolume {
         min: Vec3::new(50.0, 3.0, 6.0),
         max: Vec3::new(80.0, 9.0, 26.0),
+        cluster: 0.0,
     };
     let s0 = initial_formation(&root, 100, &limits, parking, 2.2, seed).unwrap();
     let params = PlannerParams {
