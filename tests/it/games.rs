@@ -219,3 +219,58 @@ fn bots_play_sensibly() {
         );
     }
 }
+
+/// The benchmark contingency tree of issue 3 (`swarmcade tree --drones 1000 --depth 10
+/// --options 2 --decide-every 3`): planned whole before the show, on every branch it passes
+/// the verifier. Relocations still under way where one branch's planned frames end must carry
+/// on into frames planned later; when they did not, every seed fell one pixel short.
+#[test]
+fn the_benchmark_tree_plans_and_verifies_on_every_branch() {
+    use swarmcade::sim::branch_show;
+    use swarmcade::verify::{TrackingSpec, VerifyOptions, verify};
+    for seed in [1, 5] {
+        let scene = catalog::shapes::Shapes::for_pixels(666, 2, 3);
+        let config = EngineConfig {
+            drones: 1000,
+            buffer_depth: 20,
+            lead_in_ticks: 10,
+            seed,
+            ..EngineConfig::default()
+        };
+        let engine = Engine::new(Arc::new(scene), config).expect("the scene starts");
+        assert!(
+            engine.opening_error().is_none(),
+            "seed {seed}: {:?}",
+            engine.opening_error()
+        );
+        let tree = engine.tree();
+        let plan = engine.planner().contingency_plan();
+        let limits = *engine.planner().limits();
+        let hold = engine.config().planner.hold_fraction as f64 * engine.config().step;
+        let branches = tree.branches();
+        assert!(branches.len() >= 16, "the tree branches");
+        for branch in branches {
+            let show = branch_show(tree, plan, &branch, limits, hold).expect("fully planned");
+            let tracking = branch
+                .windows(2)
+                .enumerate()
+                .flat_map(|(i, pair)| {
+                    tree.node(pair[1])
+                        .tracking
+                        .iter()
+                        .map(move |w| TrackingSpec {
+                            from_tick_index: i,
+                            start_pixel: w.start,
+                            end_pixel: w.end,
+                        })
+                })
+                .collect();
+            let options = VerifyOptions {
+                tracking,
+                ..VerifyOptions::default()
+            };
+            let report = verify(&show, &options);
+            assert!(report.is_clean(), "seed {seed}: {}", report.verdict_line());
+        }
+    }
+}
