@@ -2,8 +2,8 @@
 //! from side to side and steps down at each edge, dropping bombs. Hits explode and score
 //! (10, 20 or 30 by row); a bomb costs a life; three lives, and the game is over when they are
 //! gone or the invaders reach the ship. A cleared formation is followed by a new one flying in
-//! from the top. The ship and the formation move by pixel trajectory tracking (they are slower
-//! than a drone); the one-pixel bullet and bombs hop.
+//! from the top. The ship, the formation and the falling bombs move by pixel trajectory
+//! tracking (they are slower than a drone); the fast one-pixel bullet hops.
 //!
 //! Tree size: a decision every 6 ticks with 3 options (stay, left, right), and a fourth, fire,
 //! while the gun is loaded (one shot in flight at a time, about 14 ticks). A 12-tick buffer
@@ -26,8 +26,11 @@ const SHIP_WIDTH: f32 = 5.0;
 /// Cells per tick: just under what a drone can carry (0.8 m per tick over 2.12 m cells).
 const SHIP_SPEED: f32 = 0.35;
 const BULLET_SPEED: f32 = 2.0;
-/// Cells per tick of the bullet and the bombs: faster than a drone, so they hop.
-const BOMB_SPEED: f32 = 1.0;
+/// Cells per tick a bomb falls: slower than a drone flies (like the ship), so one drone
+/// carries a bomb all the way down (pixel trajectory tracking). Hopping bombs needed a fresh
+/// hidden drone in every cell of their fall, twenty a bomb, and drained the parking below the
+/// formation.
+const BOMB_SPEED: f32 = 0.35;
 const MAX_BOMBS: usize = 2;
 const BOMB_CHANCE: f32 = 0.04;
 const FORMATION: (usize, usize) = (5, 3);
@@ -228,10 +231,10 @@ impl Invaders {
         };
         let at = Vec2::new(
             (bomber.position.x + 2.0).round(),
-            bomber.position.y.round() - 1.0 + BOMB_SPEED,
+            bomber.position.y.round() - 1.0,
         );
         let sprite = Arc::new(Sprite::dot(Rgb::new(255, 60, 40)));
-        let bomb = Entity::new(BOMB, at, sprite, Motion::Hopping)
+        let bomb = Entity::new(BOMB, at, sprite, Motion::Tracked)
             .with_velocity(Vec2::new(0.0, -BOMB_SPEED))
             .with_collider()
             .despawn_offscreen();
