@@ -4,7 +4,7 @@
 
 #[path = "../../games/mod.rs"]
 #[allow(dead_code)]
-mod catalog;
+pub(crate) mod catalog;
 
 use glam::{Vec2, Vec3};
 use std::sync::Arc;

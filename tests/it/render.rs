@@ -388,10 +388,8 @@ fn timing() {
     }
 }
 
-/// The demo games, compiled as the binary compiles them.
-#[path = "../../games/mod.rs"]
-#[allow(dead_code)]
-mod catalog;
+/// The demo games, compiled once for the whole test binary (in `games.rs`).
+use crate::games::catalog;
 
 /// A game played headless by its bot for `ticks` ticks, as the audience sees it then. The tick
 /// budget is lifted so the planner's result (and so the picture) cannot depend on how busy the
