@@ -123,6 +123,9 @@ struct Draft {
     /// Planned subtrees off the branch to plan again once this frame is committed (a
     /// relocation changed a drone's state at their fork).
     replan: Vec<FrameId>,
+    /// Sprite pixels let go because a lost drone boxes in the drone in their way: shown
+    /// short for this frame (reported) rather than the show holding.
+    short_by_loss: FxHashSet<usize>,
     /// Drones flying on along a relocation planned in another branch (given up first when
     /// they conflict with anything).
     continuing: BitSet,
@@ -639,13 +642,24 @@ impl Spicomp {
                 g
             },
             replan: Vec::new(),
+            short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(self.drones),
             upcoming: upcoming.clone(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
         self.continue_relocations(tree, frame, parent, &mut draft);
         self.retreat_idle(parent, &mut draft, true);
-        let mut pending: Vec<usize> = draft.plan.unassigned_pixels().collect();
+        // Pixels a lost drone hovers on cannot be shown by any other drone: they go short (and
+        // are reported) instead of the show holding for ever on a frame that never changes.
+        let blocked = self.blocked_by_lost(&draft);
+        let open = |draft: &Draft| -> Vec<usize> {
+            draft
+                .plan
+                .unassigned_pixels()
+                .filter(|p| !blocked.contains(p) && !draft.short_by_loss.contains(p))
+                .collect()
+        };
+        let mut pending: Vec<usize> = open(&draft);
         let mut excluded: FxHashSet<(usize, u32)> = FxHashSet::default();
         const ROUNDS: usize = 4;
         for round in 0..ROUNDS {
@@ -660,7 +674,7 @@ impl Spicomp {
                 report,
                 accept_short,
             )?;
-            pending = draft.plan.unassigned_pixels().collect();
+            pending = open(&draft);
             if freed == 0 || round + 1 == ROUNDS {
                 break;
             }
@@ -668,7 +682,7 @@ impl Spicomp {
         if !pending.is_empty() && self.params.backward_search {
             report.dodges += self.clear_pixels(tree, frame, parent, &mut draft, &pending);
             report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
-            pending = draft.plan.unassigned_pixels().collect();
+            pending = open(&draft);
         }
         // Drones still idle go back to parking only now, so a drone on its way back can still
         // serve a pixel that reappears where it is.
@@ -742,6 +756,34 @@ impl Spicomp {
             }
         }
         let _ = frame;
+    }
+
+    /// Whether drone `d` is lost, or stands near a lost drone (which may be what boxes it in).
+    fn boxed_by_lost(&self, parent_plan: &FramePlan, draft: &Draft, d: u32) -> bool {
+        if draft.lost.get(d as usize) {
+            return true;
+        }
+        let near = 2.0 * self.clearance() + self.limits.reach(self.step);
+        let at = parent_plan.positions[d as usize];
+        (0..self.drones)
+            .filter(|&l| draft.lost.get(l))
+            .any(|l| parent_plan.positions[l].distance(at) < near)
+    }
+
+    /// Pixels of the draft's frame within the clearance of a lost drone (which holds where it
+    /// was lost).
+    fn blocked_by_lost(&self, draft: &Draft) -> FxHashSet<usize> {
+        let clearance = self.clearance();
+        let mut blocked = FxHashSet::default();
+        for d in (0..self.drones).filter(|&d| draft.lost.get(d)) {
+            let at = draft.plan.positions[d];
+            draft.pixel_grid.for_each_near(at, clearance, |p| {
+                if draft.pixels[p as usize].distance(at) < clearance {
+                    blocked.insert(p as usize);
+                }
+            });
+        }
+        blocked
     }
 
     /// Tracked pixels keep their drone and follow their straight line.
@@ -992,11 +1034,13 @@ impl Spicomp {
                         distance,
                     }));
                 }
-                // The flexible one: a hopper first, else whichever is not tracked.
+                // The flexible one: a hopper first, else whichever is not tracked (and not lost:
+                // a lost drone cannot move).
                 let (ha, hb) = (draft.hopper.get(a as usize), draft.hopper.get(b as usize));
-                let flexible = if hb || ta {
+                let (la, lb) = (draft.lost.get(a as usize), draft.lost.get(b as usize));
+                let flexible = if hb || ta || la {
                     b
-                } else if ha || tb {
+                } else if ha || tb || lb {
                     a
                 } else {
                     b
@@ -1010,9 +1054,15 @@ impl Spicomp {
                     freed += 1;
                 } else if self.dodge(&parent_plan, draft, flexible, other) {
                     report.dodges += 1;
-                } else if accept_short && draft.tracked.get(other as usize) {
-                    // Degraded: the sprite pixel that cannot get past stays where it is, unshown
-                    // for this frame, rather than the show holding.
+                } else if (accept_short || self.boxed_by_lost(&parent_plan, draft, flexible))
+                    && draft.tracked.get(other as usize)
+                {
+                    if !accept_short {
+                        let pixel = draft.plan.pixel_of[other as usize] as usize;
+                        draft.short_by_loss.insert(pixel);
+                    }
+                    // Degraded: the sprite pixel that cannot get past (a lost drone never will)
+                    // stays where it is, unshown for this frame, rather than the show holding.
                     let o = other as usize;
                     draft.tracked.set(o, false);
                     draft.hopper.set(o, true);
