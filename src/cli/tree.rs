@@ -8,8 +8,8 @@ use std::sync::Arc;
 use std::time::Instant;
 use swarmcade::controller::{Engine, EngineConfig};
 use swarmcade::export::write_show;
-use swarmcade::sim::branch_show;
-use swarmcade::verify::{TrackingSpec, VerifyOptions, verify};
+use swarmcade::sim::{branch_show, branch_tracking};
+use swarmcade::verify::{VerifyOptions, verify};
 
 /// Options of `swarmcade tree`.
 #[derive(clap::Args, Debug)]
@@ -90,20 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let hold = engine.config().planner.hold_fraction as f64 * engine.config().step;
     let verify_branch = |branch: &[swarmcade::model::FrameId]| {
         let show = branch_show(tree, plan, branch, limits, hold)?;
-        let tracking = branch
-            .windows(2)
-            .enumerate()
-            .flat_map(|(i, pair)| {
-                tree.node(pair[1])
-                    .tracking
-                    .iter()
-                    .map(move |w| TrackingSpec {
-                        from_tick_index: i,
-                        start_pixel: w.start,
-                        end_pixel: w.end,
-                    })
-            })
-            .collect();
+        let tracking = branch_tracking(tree, branch);
         let options = VerifyOptions {
             tracking,
             ..VerifyOptions::default()

@@ -173,6 +173,25 @@ fn pixel_color(frame: &Frame, plan: &FramePlan, drone: usize) -> Rgb {
     }
 }
 
+/// The tracking specifications Ω of the steps along one branch, as the verifier takes them
+/// (step `i` goes from the branch's frame `i` to frame `i + 1`).
+pub fn branch_tracking(tree: &FrameTree, branch: &[FrameId]) -> Vec<crate::verify::TrackingSpec> {
+    branch
+        .windows(2)
+        .enumerate()
+        .flat_map(|(i, pair)| {
+            tree.node(pair[1])
+                .tracking
+                .iter()
+                .map(move |w| crate::verify::TrackingSpec {
+                    from_tick_index: i,
+                    start_pixel: w.start,
+                    end_pixel: w.end,
+                })
+        })
+        .collect()
+}
+
 /// The show flown along one branch (root to some frame) of a planned tree. Every frame on the
 /// branch must be planned.
 pub fn branch_show(

@@ -226,8 +226,8 @@ fn bots_play_sensibly() {
 /// on into frames planned later; when they did not, every seed fell one pixel short.
 #[test]
 fn the_benchmark_tree_plans_and_verifies_on_every_branch() {
-    use swarmcade::sim::branch_show;
-    use swarmcade::verify::{TrackingSpec, VerifyOptions, verify};
+    use swarmcade::sim::{branch_show, branch_tracking};
+    use swarmcade::verify::{VerifyOptions, verify};
     for seed in [1, 5] {
         let scene = catalog::shapes::Shapes::for_pixels(666, 2, 3);
         let config = EngineConfig {
@@ -251,20 +251,7 @@ fn the_benchmark_tree_plans_and_verifies_on_every_branch() {
         assert!(branches.len() >= 16, "the tree branches");
         for branch in branches {
             let show = branch_show(tree, plan, &branch, limits, hold).expect("fully planned");
-            let tracking = branch
-                .windows(2)
-                .enumerate()
-                .flat_map(|(i, pair)| {
-                    tree.node(pair[1])
-                        .tracking
-                        .iter()
-                        .map(move |w| TrackingSpec {
-                            from_tick_index: i,
-                            start_pixel: w.start,
-                            end_pixel: w.end,
-                        })
-                })
-                .collect();
+            let tracking = branch_tracking(tree, &branch);
             let options = VerifyOptions {
                 tracking,
                 ..VerifyOptions::default()

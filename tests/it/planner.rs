@@ -8,8 +8,8 @@ use swarmcade::motion::Limits;
 use swarmcade::planner::{
     ParkingVolume, PlanError, PlannerParams, Spicomp, TransitPlane, initial_formation,
 };
-use swarmcade::sim::branch_show;
-use swarmcade::verify::{TrackingSpec, VerifyOptions, verify};
+use swarmcade::sim::{branch_show, branch_tracking};
+use swarmcade::verify::{VerifyOptions, verify};
 
 const SPACING: f32 = 2.12;
 
@@ -129,20 +129,7 @@ fn breaches_on_every_branch(tree: &FrameTree, planner: &Spicomp) -> usize {
             0.06,
         )
         .expect("every frame planned");
-        let tracking = branch
-            .windows(2)
-            .enumerate()
-            .flat_map(|(i, pair)| {
-                tree.node(pair[1])
-                    .tracking
-                    .iter()
-                    .map(move |w| TrackingSpec {
-                        from_tick_index: i,
-                        start_pixel: w.start,
-                        end_pixel: w.end,
-                    })
-            })
-            .collect();
+        let tracking = branch_tracking(tree, &branch);
         let report = verify(
             &show,
             &VerifyOptions {
