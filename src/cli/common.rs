@@ -213,7 +213,14 @@ pub fn build_engine(
                 ticks + engine.buffer as u64,
                 &limits,
             )?;
-            (pixels as f64 * ratio).min(1e9).ceil() as usize
+            let wanted = (pixels as f64 * ratio).ceil();
+            if wanted > MAX_DRONES as f64 {
+                bail!(
+                    "--ratio {ratio}: {pixels} pixels × {ratio} is more drones than this engine flies ({MAX_DRONES}); use --ratio {:.1} or less",
+                    (MAX_DRONES as f64 / pixels.max(1) as f64 * 10.0).floor() / 10.0
+                );
+            }
+            wanted as usize
         }
         (None, None) => game.default_drones(),
     };

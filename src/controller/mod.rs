@@ -122,7 +122,7 @@ pub enum EngineError {
     },
     /// The frame tree would exceed the configured limit.
     #[error(
-        "the frame tree for a {depth}-tick buffer goes over the limit of {limit} frames ({frames} frames at {suggested_depth} ticks deep); use --buffer {suggested_depth} or less, decide less often, or raise the limit"
+        "the frame tree for a {depth}-tick buffer goes over the limit of {limit} frames (it reached {frames}); a {suggested_depth}-tick buffer fits: use --buffer {suggested_depth} or less, decide less often, or raise the limit"
     )]
     TreeTooLarge {
         /// Frames it would have.
@@ -942,7 +942,7 @@ impl Engine {
                 };
                 if self.tree.len() + options.len() > self.config.tree_limit {
                     if initial {
-                        return Err(self.tree_too_large());
+                        return Err(self.tree_too_large(self.tree.len() + options.len()));
                     }
                     self.stats.limited_ticks += 1;
                     return Ok(());
@@ -1025,14 +1025,24 @@ impl Engine {
         Ok(())
     }
 
-    fn tree_too_large(&self) -> EngineError {
-        // The depth fully built before the limit hit is one that fits.
-        let reached = self.tree.depth().saturating_sub(1) as u32;
+    /// The refusal of a game whose tree passed the limit while `would_be` frames were asked
+    /// for. The buffer is built a level at a time, so every leaf is at least as deep as the
+    /// shallowest one: a buffer that deep is contained in what was built, within the limit.
+    fn tree_too_large(&self, would_be: usize) -> EngineError {
+        let root_tick = self.current_tick();
+        let fully_built = self
+            .tree
+            .leaves()
+            .into_iter()
+            .map(|l| self.tree.node(l).tick.saturating_sub(root_tick))
+            .min()
+            .unwrap_or(1) as u32;
         EngineError::TreeTooLarge {
-            frames: self.tree.len(),
+            frames: would_be,
             limit: self.config.tree_limit,
             depth: self.config.buffer_depth,
-            suggested_depth: reached.max(1),
+            suggested_depth: fully_built
+                .clamp(1, self.config.buffer_depth.saturating_sub(1).max(1)),
         }
     }
 

@@ -702,7 +702,6 @@ fn sequence_and_tree_refuse_silly_numbers() {
 /// The tree limit's suggestion must be a buffer depth that fits (today it repeats the depth
 /// asked for; see docs/reliability.md, "Open problems").
 #[test]
-#[ignore = "src/controller/mod.rs tree_too_large suggests the depth asked for"]
 fn tree_limit_suggests_a_depth_that_fits() {
     let dir = scratch("tree-suggest");
     let line = refused(
@@ -743,8 +742,6 @@ fn tree_limit_suggests_a_depth_that_fits() {
 /// Arguments that today panic, abort or get past the checks (see docs/reliability.md, "Open
 /// problems"); each must become one `error:` line.
 #[test]
-#[ignore = "src/cli: --budget-ms 1e300 panics in Duration::from_secs_f64; --ratio 1e12 aborts \
-            on allocation; tree --decide-every 0 and --branch 9 are not checked"]
 fn arguments_that_should_be_refused_up_front() {
     let dir = scratch("open-args");
     refused(
@@ -920,7 +917,6 @@ fn a_tree_past_its_limit_is_refused() {
 
 /// The suggested depth must fit (today it does not always; see "Open problems").
 #[test]
-#[ignore = "src/controller/mod.rs tree_too_large: frames under the limit, depth unchanged"]
 fn a_tree_past_its_limit_suggests_a_depth_that_fits() {
     let cfg = EngineConfig {
         buffer_depth: 12,
