@@ -51,6 +51,11 @@ pub struct EngineArgs {
     /// Replan time budget per tick, milliseconds.
     #[arg(long, default_value_t = 100.0)]
     pub budget_ms: f64,
+    /// Replan budget per tick in planner trials instead of wall-clock time: the same seed and
+    /// inputs then give the same show on any machine under any load (a tick may take longer
+    /// than its 100 ms).
+    #[arg(long, conflicts_with = "budget_ms")]
+    pub trial_budget: Option<u32>,
     /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
     /// serve so the game goes on (degraded, safe). Off by default: the swarm holds instead.
     #[arg(long)]
@@ -247,6 +252,11 @@ pub fn build_engine(
         ..EngineConfig::default()
     };
     config.planner.trial_max = engine.trial_max.max(1);
+    if let Some(trials) = engine.trial_budget {
+        // Deterministic: the trial budget alone stops the planner.
+        config.planner.trial_budget = Some(trials.max(1));
+        config.tick_budget = Duration::from_secs(3600);
+    }
     config.planner.backward_search = !engine.no_backward;
     config.degrade_after_held = engine.degrade_after;
     Engine::new(game, config).context("cannot start the game")

@@ -335,6 +335,7 @@ impl Engine {
             parking: canvas.parking().0.y,
         });
         params.time_budget = None;
+        params.trial_budget = None;
         let planner = Spicomp::new(&tree, root_plan.clone(), limits, params.clone());
         let hold = config.planner.hold_fraction as f64 * config.step;
         let recorder = FlightRecorder::new(
@@ -367,6 +368,7 @@ impl Engine {
         engine.plan_opening(root_plan, params)?;
         let mut params = engine.planner.params().clone();
         params.time_budget = Some(engine.config.tick_budget);
+        params.trial_budget = engine.config.planner.trial_budget;
         engine.planner.set_params(params);
         Ok(engine)
     }
@@ -397,7 +399,8 @@ impl Engine {
                 Err(
                     e @ (PlanError::Unreachable { .. }
                     | PlanError::Boxed { .. }
-                    | PlanError::OutOfTime { .. }),
+                    | PlanError::OutOfTime { .. }
+                    | PlanError::OutOfTrials { .. }),
                 ) => {
                     let unplanned = self.planner.unplanned(&self.tree);
                     if best.as_ref().is_none_or(|b| unplanned < b.0) {

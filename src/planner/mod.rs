@@ -33,6 +33,10 @@ pub struct PlannerParams {
     /// Stop planning after this much wall-clock time and say so (`None`: no limit). The budget
     /// only ever stops the planner; it never changes which plan is found.
     pub time_budget: Option<Duration>,
+    /// Stop planning after this many trials in one call and say so (`None`: no limit). Unlike
+    /// the time budget it does not depend on the machine or its load, so a show planned under
+    /// it is the same on every run with the same seed and inputs.
+    pub trial_budget: Option<u32>,
     /// The backward search (RelocateHidden). Off: hidden drones are placed by the forward search
     /// alone, one step at a time (the paper's comparison).
     pub backward_search: bool,
@@ -79,6 +83,7 @@ impl Default for PlannerParams {
             seed: 0,
             trial_max: 20,
             time_budget: None,
+            trial_budget: None,
             backward_search: true,
             epsilon: 0.05,
             hold_fraction: 0.6,
@@ -178,6 +183,14 @@ pub enum PlanError {
     OutOfTime {
         /// The budget.
         budget_ms: f64,
+        /// Frames left without a plan.
+        unplanned: usize,
+    },
+    /// The trial budget ran out.
+    #[error("trial budget of {budget} trials ran out with {unplanned} frame(s) still unplanned")]
+    OutOfTrials {
+        /// The budget.
+        budget: u32,
         /// Frames left without a plan.
         unplanned: usize,
     },

@@ -449,12 +449,15 @@ impl Spicomp {
                     unplanned: self.unplanned(tree),
                 });
             }
+            self.check_trial_budget(tree, &report)?;
             match self.plan_frame(tree, frame, &mut report, start) {
                 Ok(()) => {
                     planned_here.insert(frame);
                     report.planned_frames += 1;
                 }
-                Err(error @ PlanError::OutOfTime { .. }) => return Err(error),
+                Err(error @ (PlanError::OutOfTime { .. } | PlanError::OutOfTrials { .. })) => {
+                    return Err(error);
+                }
                 Err(error) => {
                     let target = self.backtrack_target(tree, frame, &planned_here, &backtracked);
                     match target {
@@ -476,6 +479,17 @@ impl Spicomp {
         match first_error {
             Some(error) => Err(error),
             None => Ok(report),
+        }
+    }
+
+    /// Stops the call once it has made [`PlannerParams::trial_budget`] trials.
+    fn check_trial_budget(&self, tree: &FrameTree, report: &PlanReport) -> Result<(), PlanError> {
+        match self.params.trial_budget {
+            Some(budget) if report.trials >= budget => Err(PlanError::OutOfTrials {
+                budget,
+                unplanned: self.unplanned(tree),
+            }),
+            _ => Ok(()),
         }
     }
 
@@ -601,6 +615,7 @@ impl Spicomp {
                     unplanned: self.unplanned(tree),
                 });
             }
+            self.check_trial_budget(tree, report)?;
         }
         match last_boxed {
             Some((drone, at, by)) if last_short.is_empty() => Err(PlanError::Boxed {

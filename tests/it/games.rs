@@ -261,3 +261,34 @@ fn the_benchmark_tree_plans_and_verifies_on_every_branch() {
         }
     }
 }
+
+/// Under a trial budget (instead of the wall-clock one) the same seed and inputs give the same
+/// show however loaded the machine is, even when the budget cuts the planner short.
+#[test]
+fn a_trial_budget_makes_play_deterministic() {
+    use swarmcade::controller::{Driver, run_headless};
+    let fly = || {
+        let mut config = EngineConfig {
+            drones: 600,
+            seed: 3,
+            tick_budget: std::time::Duration::from_secs(3600),
+            ..EngineConfig::default()
+        };
+        config.planner.trial_budget = Some(40);
+        let scene = catalog::shapes::Shapes::for_pixels(400, 2, 3);
+        let mut engine = Engine::new(Arc::new(scene), config).expect("the scene starts");
+        let mut cut_short = 0;
+        run_headless(&mut engine, &mut Driver::Autoplay(3), 60, |_, report| {
+            cut_short += report
+                .error
+                .as_ref()
+                .is_some_and(|e| e.contains("trial budget")) as u32;
+        });
+        (engine.finished_show().0, cut_short)
+    };
+    let (a, cut_a) = fly();
+    let (b, cut_b) = fly();
+    assert!(cut_a > 0, "the budget binds");
+    assert_eq!(cut_a, cut_b);
+    assert!(a == b, "the same show twice");
+}
