@@ -866,7 +866,8 @@ impl Spicomp {
                 continue;
             }
             let retreating = depth > 0.01;
-            if early && (retreating || draft.open_pixel_near(from, self.limits.reach(self.step))) {
+            if early && (retreating || draft.blocks_open_pixel(from, self.limits.reach(self.step)))
+            {
                 continue;
             }
             let threatened = retreating || {
@@ -1944,16 +1945,6 @@ impl Spicomp {
 }
 
 impl Draft {
-    /// Whether a pixel of this frame without a drone lies within `radius` of `at`.
-    fn open_pixel_near(&self, at: Vec3, radius: f32) -> bool {
-        let mut found = false;
-        self.pixel_grid.for_each_near(at, radius, |p| {
-            found |= self.plan.drone_of[p as usize] == NO_DRONE
-                && self.pixels[p as usize].distance(at) < radius;
-        });
-        found
-    }
-
     /// A pixel of this frame without a drone, right at `at`.
     fn open_pixel_at(&self, at: Vec3) -> Option<usize> {
         let mut found = None;
