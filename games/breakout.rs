@@ -55,28 +55,9 @@ const ROW_COLORS: [Rgb; 5] = [
 #[derive(Clone, Debug, Default)]
 pub struct Breakout;
 
-/// The value of the game variable kept in the `state` of the entity tagged `tag`.
-fn var(world: &World, tag: Tag) -> i64 {
-    world
-        .entities()
-        .iter()
-        .find(|e| e.tag == tag)
-        .map_or(0, |e| e.state)
-}
-
-fn set_var(world: &mut World, tag: Tag, value: i64) {
-    if let Some(e) = world.entities_mut().iter_mut().find(|e| e.tag == tag) {
-        e.state = value;
-    }
-}
-
 fn lives_sprite(lives: i64) -> Arc<Sprite> {
     let row: String = (0..lives).map(|_| "#.").collect();
     Arc::new(Sprite::from_rows(&[&row], |_| Rgb::new(255, 80, 120)))
-}
-
-fn entity_of(world: &World, tag: Tag) -> Option<&Entity> {
-    world.entities().iter().find(|e| e.tag == tag)
 }
 
 impl Breakout {
@@ -135,7 +116,7 @@ impl Breakout {
     /// The ball: a row every other tick and a column every 1⅓, 2 or 4 ticks (by where it
     /// last met the paddle); it bounces off walls, bricks and the paddle.
     fn move_ball(world: &mut World) {
-        let Some(ball) = entity_of(world, BALL) else {
+        let Some(ball) = world.first_tagged(BALL) else {
             return;
         };
         let (id, p, mut v, wait) = (ball.id, ball.position, ball.velocity, ball.state);
@@ -176,7 +157,7 @@ impl Breakout {
             v.y = -v.y;
         }
         if v.y < 0.0 && next(v).y <= PADDLE_Y {
-            let paddle = entity_of(world, PADDLE).expect("paddle");
+            let paddle = world.first_tagged(PADDLE).expect("paddle");
             let centre = paddle.position.x + paddle.velocity.x + (PADDLE_WIDTH - 1) as f32 / 2.0;
             let offset = next(v).x - centre;
             if offset.abs() <= PADDLE_WIDTH as f32 / 2.0 + 0.5 {
@@ -196,8 +177,8 @@ impl Breakout {
         }
         if next(v).y < 0.0 {
             world.despawn(id);
-            let lives = var(world, LIVES_SHOWN) - 1;
-            set_var(world, LIVES_SHOWN, lives);
+            let lives = world.tag_state(LIVES_SHOWN) - 1;
+            world.set_tag_state(LIVES_SHOWN, lives);
             if let Some(e) = world
                 .entities_mut()
                 .iter_mut()
@@ -218,12 +199,12 @@ impl Breakout {
     /// A cleared wall is rebuilt, a row every three ticks (so its drones arrive a few at a
     /// time).
     fn rebuild(world: &mut World) {
-        let left = var(world, BUILDER);
+        let left = world.tag_state(BUILDER);
         if left == 0 && world.with_tag(BRICK).is_empty() {
-            set_var(world, BUILDER, BRICK_ROWS);
+            world.set_tag_state(BUILDER, BRICK_ROWS);
         } else if left > 0 && world.tick.is_multiple_of(3) {
             Self::spawn_brick_row(world, BRICK_ROWS - left);
-            set_var(world, BUILDER, left - 1);
+            world.set_tag_state(BUILDER, left - 1);
         }
     }
 
@@ -231,7 +212,7 @@ impl Breakout {
     fn landing(&self, world: &World) -> Option<f32> {
         let mut w = world.clone();
         for _ in 0..80 {
-            let ball = entity_of(&w, BALL)?;
+            let ball = w.first_tagged(BALL)?;
             if ball.velocity.y < 0.0 && ball.position.y.round() <= PADDLE_Y + 1.0 {
                 return Some((ball.position + ball.velocity).round().x);
             }
@@ -342,7 +323,7 @@ impl Game for Breakout {
 
     /// Moves the paddle under the place where the ball will come down.
     fn autoplay(&self, world: &World, _decision: &Decision, _roll: u64) -> usize {
-        let Some(paddle) = entity_of(world, PADDLE) else {
+        let Some(paddle) = world.first_tagged(PADDLE) else {
             return 0;
         };
         let centre = paddle.position.x + (PADDLE_WIDTH - 1) as f32 / 2.0;

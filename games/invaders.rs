@@ -68,21 +68,6 @@ const SHIP_COLOR: Rgb = Rgb::new(80, 255, 120);
 #[derive(Clone, Debug, Default)]
 pub struct Invaders;
 
-/// The value of the game variable kept in the `state` of the entity tagged `tag`.
-fn var(world: &World, tag: Tag) -> i64 {
-    entity_of(world, tag).map_or(0, |e| e.state)
-}
-
-fn set_var(world: &mut World, tag: Tag, value: i64) {
-    if let Some(e) = world.entities_mut().iter_mut().find(|e| e.tag == tag) {
-        e.state = value;
-    }
-}
-
-fn entity_of(world: &World, tag: Tag) -> Option<&Entity> {
-    world.entities().iter().find(|e| e.tag == tag)
-}
-
 fn ship_sprite(color: Rgb) -> Arc<Sprite> {
     Arc::new(Sprite::from_rows(&["..#..", ".###.", "#####"], |_| color))
 }
@@ -133,7 +118,7 @@ impl Invaders {
     }
 
     fn gun_loaded(world: &World) -> bool {
-        entity_of(world, BULLET).is_none()
+        world.first_tagged(BULLET).is_none()
     }
 
     /// The ship keeps the direction chosen at the last decision (fire keeps it too) and stops
@@ -167,23 +152,23 @@ impl Invaders {
         if invaders.is_empty() {
             if world.with_tag(EXPLOSION).is_empty() {
                 Self::spawn_wave(world, ENTRY);
-                set_var(world, ENTER, (ENTRY / ENTRY_SPEED).round() as i64);
-                set_var(world, DROP, 0);
+                world.set_tag_state(ENTER, (ENTRY / ENTRY_SPEED).round() as i64);
+                world.set_tag_state(DROP, 0);
             }
             return;
         }
         let (columns, rows) = FORMATION;
         let thinned = 1.0 - invaders.len() as f32 / (columns * rows) as f32;
         let speed = 0.1 + 0.2 * thinned;
-        let dir = var(world, MARCH) as f32;
-        let (enter, drop) = (var(world, ENTER), var(world, DROP));
+        let dir = world.tag_state(MARCH) as f32;
+        let (enter, drop) = (world.tag_state(ENTER), world.tag_state(DROP));
         let velocity = if enter > 0 {
-            set_var(world, ENTER, enter - 1);
+            world.set_tag_state(ENTER, enter - 1);
             Vec2::new(0.0, -ENTRY_SPEED)
         } else if drop > 0 {
-            set_var(world, DROP, drop - 1);
+            world.set_tag_state(DROP, drop - 1);
             if drop == 1 {
-                set_var(world, MARCH, -dir as i64);
+                world.set_tag_state(MARCH, -dir as i64);
             }
             Vec2::new(0.0, -0.25)
         } else {
@@ -194,7 +179,7 @@ impl Invaders {
                 (lo.min(a.x), hi.max(b.x))
             });
             if (dir > 0.0 && hi + speed > COLUMNS as f32 - 1.0) || (dir < 0.0 && lo - speed < 0.0) {
-                set_var(world, DROP, 3);
+                world.set_tag_state(DROP, 3);
                 Vec2::new(0.0, -0.25)
             } else {
                 Vec2::new(dir * speed, 0.0)
@@ -259,11 +244,11 @@ impl Invaders {
     }
 
     fn hurt_ship(world: &mut World) {
-        if var(world, SHIELD) > 0 {
+        if world.tag_state(SHIELD) > 0 {
             return;
         }
-        let lives = var(world, LIVES_SHOWN) - 1;
-        set_var(world, LIVES_SHOWN, lives);
+        let lives = world.tag_state(LIVES_SHOWN) - 1;
+        world.set_tag_state(LIVES_SHOWN, lives);
         if let Some(e) = world
             .entities_mut()
             .iter_mut()
@@ -271,7 +256,7 @@ impl Invaders {
         {
             e.sprite = lives_sprite(lives);
         }
-        set_var(world, SHIELD, INVULNERABLE_TICKS);
+        world.set_tag_state(SHIELD, INVULNERABLE_TICKS);
         if let Some(ship) = world.entities_mut().iter_mut().find(|e| e.tag == SHIP) {
             ship.sprite = ship_sprite(Rgb::new(90, 90, 90));
         }
@@ -283,12 +268,12 @@ impl Invaders {
     /// Whether choosing `option` now (and staying after) costs a life within `ticks` ticks.
     fn loses_life(&self, world: &World, option: usize, ticks: u32) -> bool {
         let mut w = world.clone();
-        let lives = var(world, LIVES_SHOWN);
+        let lives = world.tag_state(LIVES_SHOWN);
         let mut choice = Some(option);
         for _ in 0..ticks {
             let option = self.decision(&w).map(|_| choice.take().unwrap_or(0));
             step_world(self, &mut w, option);
-            if var(&w, LIVES_SHOWN) < lives || w.game_over {
+            if w.tag_state(LIVES_SHOWN) < lives || w.game_over {
                 return true;
             }
         }
@@ -296,9 +281,9 @@ impl Invaders {
     }
 
     fn shield(world: &mut World) {
-        let left = var(world, SHIELD);
+        let left = world.tag_state(SHIELD);
         if left > 0 {
-            set_var(world, SHIELD, left - 1);
+            world.set_tag_state(SHIELD, left - 1);
             if left == 1
                 && let Some(ship) = world.entities_mut().iter_mut().find(|e| e.tag == SHIP)
             {
@@ -425,7 +410,7 @@ impl Game for Invaders {
     /// Lines up under the invader the bullet can reach soonest and fires when lined up,
     /// unless playing the world forward shows that this would run into a bomb.
     fn autoplay(&self, world: &World, decision: &Decision, _roll: u64) -> usize {
-        let Some(ship) = entity_of(world, SHIP) else {
+        let Some(ship) = world.first_tagged(SHIP) else {
             return 0;
         };
         let centre = ship.position.x + SHIP_WIDTH / 2.0 - 0.5;

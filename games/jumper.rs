@@ -63,21 +63,6 @@ const BRICK_USED: Rgb = Rgb::new(120, 70, 30);
 #[derive(Clone, Debug, Default)]
 pub struct Jumper;
 
-/// The value of the game variable kept in the `state` of the entity tagged `tag`.
-fn var(world: &World, tag: Tag) -> i64 {
-    entity_of(world, tag).map_or(0, |e| e.state)
-}
-
-fn set_var(world: &mut World, tag: Tag, value: i64) {
-    if let Some(e) = world.entities_mut().iter_mut().find(|e| e.tag == tag) {
-        e.state = value;
-    }
-}
-
-fn entity_of(world: &World, tag: Tag) -> Option<&Entity> {
-    world.entities().iter().find(|e| e.tag == tag)
-}
-
 /// Cap, face, shirt and legs; grey while floating after a lost life.
 fn hero_sprite(ghost: bool) -> Arc<Sprite> {
     Arc::new(Sprite::from_rows(
@@ -200,14 +185,14 @@ impl Jumper {
                 under_feet(lo + step, hi + step).then_some((lo.y, hi.y, Some(e.id), e.tag))
             })
             .collect();
-        if var(world, SHIELD) > 0 {
+        if world.tag_state(SHIELD) > 0 {
             solids.push((0.0, 0.0, None, GROUND));
         }
         solids
     }
 
     fn standing(world: &World) -> bool {
-        let Some(hero) = entity_of(world, HERO) else {
+        let Some(hero) = world.first_tagged(HERO) else {
             return false;
         };
         let y = hero.position.y;
@@ -220,7 +205,7 @@ impl Jumper {
     fn move_hero(world: &mut World, option: Option<usize>) {
         let standing = Self::standing(world);
         let solids = Self::solids(world);
-        let hero = entity_of(world, HERO).expect("hero");
+        let hero = world.first_tagged(HERO).expect("hero");
         let (id, y) = (hero.id, hero.position.y);
         let vy = if standing {
             if option == Some(1) { JUMP_SPEED } else { 0.0 }
@@ -274,11 +259,11 @@ impl Jumper {
     }
 
     fn lose_life(world: &mut World) {
-        if var(world, SHIELD) > 0 {
+        if world.tag_state(SHIELD) > 0 {
             return;
         }
-        let lives = var(world, LIVES_SHOWN) - 1;
-        set_var(world, LIVES_SHOWN, lives);
+        let lives = world.tag_state(LIVES_SHOWN) - 1;
+        world.set_tag_state(LIVES_SHOWN, lives);
         if let Some(e) = world
             .entities_mut()
             .iter_mut()
@@ -286,7 +271,7 @@ impl Jumper {
         {
             e.sprite = lives_sprite(lives);
         }
-        set_var(world, SHIELD, SHIELD_TICKS);
+        world.set_tag_state(SHIELD, SHIELD_TICKS);
         if let Some(hero) = world.entities_mut().iter_mut().find(|e| e.tag == HERO) {
             hero.sprite = hero_sprite(true);
         }
@@ -296,9 +281,9 @@ impl Jumper {
     }
 
     fn shield(world: &mut World) {
-        let left = var(world, SHIELD);
+        let left = world.tag_state(SHIELD);
         if left > 0 {
-            set_var(world, SHIELD, left - 1);
+            world.set_tag_state(SHIELD, left - 1);
             if left == 1
                 && let Some(hero) = world.entities_mut().iter_mut().find(|e| e.tag == HERO)
             {
@@ -311,12 +296,12 @@ impl Jumper {
     /// gained and whether a life was lost.
     fn outcome(&self, world: &World, first: usize, ticks: u32) -> (i64, bool) {
         let mut w = world.clone();
-        let lives = var(world, LIVES_SHOWN);
+        let lives = world.tag_state(LIVES_SHOWN);
         let mut choice = Some(first);
         for _ in 0..ticks {
             let option = self.decision(&w).map(|_| choice.take().unwrap_or(0));
             step_world(self, &mut w, option);
-            if var(&w, LIVES_SHOWN) < lives {
+            if w.tag_state(LIVES_SHOWN) < lives {
                 return (w.score - world.score, true);
             }
         }
