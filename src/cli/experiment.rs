@@ -214,6 +214,17 @@ fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
 }
 
 impl Args {
+    /// The values swept: those given on the command line, else the quick or the full sweep.
+    fn sweep<T: Clone>(&self, given: &[T], quick: Vec<T>, full: Vec<T>) -> Vec<T> {
+        if !given.is_empty() {
+            given.to_vec()
+        } else if self.quick {
+            quick
+        } else {
+            full
+        }
+    }
+
     fn gameplays(&self, full: usize) -> usize {
         self.gameplays.unwrap_or(if self.quick { 2 } else { full })
     }
@@ -591,13 +602,11 @@ fn cell_table(x_name: &str, cells: &[Cell]) -> String {
 
 /// Fig. 4: time per iteration against drones, with and without the backward search.
 fn drones(args: &Args) -> anyhow::Result<Report> {
-    let sizes = if !args.drones.is_empty() {
-        args.drones.clone()
-    } else if args.quick {
-        vec![500, 1000, 2000]
-    } else {
-        vec![1000, 2000, 4000, 8000, 16000]
-    };
+    let sizes = args.sweep(
+        &args.drones,
+        vec![500, 1000, 2000],
+        vec![1000, 2000, 4000, 8000, 16000],
+    );
     let gameplays = args.gameplays(50);
     let ticks = args.ticks(60, 40);
     let mut jobs = Vec::new();
@@ -669,13 +678,11 @@ fn drones(args: &Args) -> anyhow::Result<Report> {
 
 /// Fig. 5: time per iteration against γ.
 fn ratio(args: &Args) -> anyhow::Result<Report> {
-    let ratios = if !args.ratios.is_empty() {
-        args.ratios.clone()
-    } else if args.quick {
-        vec![1.05, 1.5, 3.0]
-    } else {
-        vec![1.05, 1.1, 1.2, 1.35, 1.5, 1.75, 2.0, 2.5, 3.0]
-    };
+    let ratios = args.sweep(
+        &args.ratios,
+        vec![1.05, 1.5, 3.0],
+        vec![1.05, 1.1, 1.2, 1.35, 1.5, 1.75, 2.0, 2.5, 3.0],
+    );
     if let Some(r) = ratios.iter().find(|r| !(r.is_finite() && **r >= 1.0)) {
         bail!("--ratios {r}: γ must be at least 1 (one drone per pixel)");
     }
@@ -748,13 +755,11 @@ struct Search {
 
 /// n_min against the buffer size.
 fn buffer(args: &Args) -> anyhow::Result<Report> {
-    let buffers = if !args.buffers.is_empty() {
-        args.buffers.clone()
-    } else if args.quick {
-        vec![2, 6, 12]
-    } else {
-        vec![2, 4, 6, 8, 10, 12, 14, 16, 18, 20]
-    };
+    let buffers = args.sweep(
+        &args.buffers,
+        vec![2, 6, 12],
+        vec![2, 4, 6, 8, 10, 12, 14, 16, 18, 20],
+    );
     if buffers.contains(&0) {
         bail!("--buffers: a buffer needs at least 1 tick");
     }
@@ -1023,13 +1028,11 @@ fn search_n_min(
 
 /// The reference implementation's demo at its drone counts.
 fn gun(args: &Args) -> anyhow::Result<Report> {
-    let sizes = if !args.drones.is_empty() {
-        args.drones.clone()
-    } else if args.quick {
-        vec![100, 500, 2000]
-    } else {
-        REFERENCE_MS.iter().map(|r| r.0).collect()
-    };
+    let sizes = args.sweep(
+        &args.drones,
+        vec![100, 500, 2000],
+        REFERENCE_MS.iter().map(|r| r.0).collect(),
+    );
     let limits = Limits::default();
     let spacing = args
         .spacing
