@@ -603,11 +603,10 @@ impl Engine {
 
     /// The autoplay bot's choice for the next open decision, as an option label.
     pub fn autoplay_choice(&self, roll: u64) -> Option<&'static str> {
-        let (frame, decision) = self.next_open_decision()?;
+        let (frame, _) = self.next_open_decision()?;
         let world = &self.worlds.get(&frame)?.0;
         let options = self.game.decision(world)?;
         let choice = self.game.autoplay(world, &options, roll);
-        let _ = decision;
         options.options.get(choice).copied()
     }
 

@@ -662,7 +662,7 @@ impl Spicomp {
             upcoming: upcoming.clone(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
-        self.continue_relocations(tree, frame, parent, &mut draft);
+        self.continue_relocations(tree, parent, &mut draft);
         self.retreat_idle(parent, &mut draft, true);
         // Pixels a lost drone hovers on cannot be shown by any other drone: they go short (and
         // are reported) instead of the show holding for ever on a frame that never changes.
@@ -741,13 +741,7 @@ impl Spicomp {
     /// Drones relocating at the parent fly on along their relocation (planned in another
     /// branch before this frame existed), and show a pixel of this frame waiting where they
     /// arrive. Conflicts are resolved with the rest of the draft.
-    fn continue_relocations(
-        &self,
-        tree: &FrameTree,
-        frame: FrameId,
-        parent: FrameId,
-        draft: &mut Draft,
-    ) {
+    fn continue_relocations(&self, tree: &FrameTree, parent: FrameId, draft: &mut Draft) {
         let Some(intents) = self.intents.get(&parent) else {
             return;
         };
@@ -770,7 +764,6 @@ impl Spicomp {
                 draft.own.set(i, true);
             }
         }
-        let _ = frame;
     }
 
     /// Whether drone `d` is lost, or stands near a lost drone (which may be what boxes it in).
