@@ -20,7 +20,8 @@ use crate::motion::Limits;
 use crate::planner::{ParkingVolume, PlanError, PlannerParams, Spicomp, initial_formation};
 use crate::sim::FlightRecorder;
 use crate::verify::{VerifyOptions, verify};
-use rustc_hash::FxHashMap;
+use rand::{Rng, SeedableRng};
+use rustc_hash::{FxHashMap, FxHashSet};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -184,6 +185,60 @@ pub fn probe_max_pixels(
     Ok(max)
 }
 
+/// Rehearsals [`rehearse_demand`] plays, each with other random options...
+const REHEARSALS: u64 = 4;
+/// ... and this many ticks long.
+const REHEARSAL_TICKS: u64 = 60;
+
+/// Where the game will need fresh drones: every position where a pixel appears that no tracked
+/// pixel carries in — a bullet's next hop, a spark, a new sprite — over a few short rehearsals
+/// of the game with options picked at random (seeded), as the frame tree explores them. Hidden
+/// drones are parked near these places (see [`initial_formation`]): a relocation takes several
+/// ticks, and the drones near a busy place are used up in seconds if they are spread over the
+/// whole sky.
+fn rehearse_demand(
+    game: &dyn Game,
+    world: &World,
+    canvas: &SkyCanvas,
+    reach: f32,
+    seed: u64,
+) -> Result<Vec<glam::Vec3>, EngineError> {
+    let mut demand = Vec::new();
+    for rehearsal in 0..REHEARSALS {
+        let mut world = world.clone();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e4e_a25e ^ rehearsal);
+        let (mut frame, mut keys) = canvas
+            .rasterize(&world)
+            .map_err(|source| EngineError::Frame { tick: 0, source })?;
+        for tick in 1..=REHEARSAL_TICKS {
+            if world.game_over {
+                break;
+            }
+            let option = game
+                .decision(&world)
+                .map(|d| rng.random_range(0..d.options.len().max(1)));
+            step_world(game, &mut world, option);
+            let (next, next_keys) = canvas
+                .rasterize(&world)
+                .map_err(|source| EngineError::Frame { tick, source })?;
+            let carried: FxHashSet<u32> =
+                SkyCanvas::tracking((&frame, &keys), (&next, &next_keys), reach, reach)
+                    .into_iter()
+                    .map(|w| w.end)
+                    .collect();
+            demand.extend(
+                next.pixels()
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| !carried.contains(&(*j as u32)))
+                    .map(|(_, p)| p.position),
+            );
+            (frame, keys) = (next, next_keys);
+        }
+    }
+    Ok(demand)
+}
+
 /// What one tick did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TickReport {
@@ -300,8 +355,16 @@ impl Engine {
         let tree = FrameTree::new(frame, 0, config.step);
         let root = tree.root();
         let (parking_min, parking_max) = canvas.parking();
+        let demand = rehearse_demand(
+            game.as_ref(),
+            &world,
+            &canvas,
+            limits.reach(config.step),
+            config.seed,
+        )?;
         let root_plan = initial_formation(
             &tree.node(root).frame,
+            &demand,
             config.drones,
             &limits,
             ParkingVolume {
@@ -958,23 +1021,21 @@ impl Engine {
                         .rasterize(&child_world)
                         .map_err(|source| EngineError::Frame { tick, source })?;
                     let parent_frame = &self.tree.node(leaf).frame;
+                    if initial {
+                        let matched = SkyCanvas::tracking(
+                            (parent_frame, &keys),
+                            (&frame, &child_keys),
+                            f32::INFINITY,
+                            0.0,
+                        );
+                        self.check_tracking_speed(parent_frame, &frame, &matched, reach)?;
+                    }
                     let tracking = SkyCanvas::tracking(
                         (parent_frame, &keys),
                         (&frame, &child_keys),
-                        f32::INFINITY,
+                        reach,
+                        reach,
                     );
-                    if initial {
-                        self.check_tracking_speed(parent_frame, &frame, &tracking, reach)?;
-                    }
-                    let tracking: Vec<_> = tracking
-                        .into_iter()
-                        .filter(|w| {
-                            parent_frame.pixels()[w.start as usize]
-                                .position
-                                .distance(frame.pixels()[w.end as usize].position)
-                                <= reach
-                        })
-                        .collect();
                     self.stats.max_pixels = self.stats.max_pixels.max(frame.len());
                     let child = self
                         .tree

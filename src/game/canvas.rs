@@ -2,7 +2,7 @@ use super::world::{Motion, World};
 use crate::model::{Frame, FrameError, Pixel, TrackedPixel};
 use crate::motion::{Limits, SpatialHash};
 use glam::{Vec2, Vec3};
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Where and how large the display in the sky is.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -162,11 +162,17 @@ impl SkyCanvas {
     }
 
     /// The tracking specification Ω between two rasterised frames: each tracked sprite pixel
-    /// present in both, moving at most `reach` metres, keeps its drone.
+    /// present in both, moving at most `reach` metres, keeps its drone. Then, within each
+    /// sprite, pixels left over on both sides pair up, nearest first, where they are at most
+    /// `regroup` metres apart: a sprite that changes its look (an invader turning into an
+    /// explosion, a ship changing colour) keeps the drones of the pixels that stay close,
+    /// instead of every changed pixel needing a fresh drone next to one still holding the old
+    /// pixel lit.
     pub(crate) fn tracking(
         parent: (&Frame, &[PixelKey]),
         child: (&Frame, &[PixelKey]),
         reach: f32,
+        regroup: f32,
     ) -> Vec<TrackedPixel> {
         let index: FxHashMap<(u32, u32), u32> = parent
             .1
@@ -175,21 +181,143 @@ impl SkyCanvas {
             .filter(|(_, k)| k.2)
             .map(|(i, k)| ((k.0, k.1), i as u32))
             .collect();
-        child
+        let position = |frame: &Frame, i: usize| frame.pixels()[i].position;
+        let mut tracked: Vec<TrackedPixel> = child
             .1
             .iter()
             .enumerate()
             .filter(|(_, k)| k.2)
             .filter_map(|(j, k)| {
                 let &i = index.get(&(k.0, k.1))?;
-                let d = parent.0.pixels()[i as usize]
-                    .position
-                    .distance(child.0.pixels()[j].position);
+                let d = position(parent.0, i as usize).distance(position(child.0, j));
                 (d <= reach).then_some(TrackedPixel {
                     start: i,
                     end: j as u32,
                 })
             })
-            .collect()
+            .collect();
+        if regroup <= 0.0 {
+            return tracked;
+        }
+        let started: FxHashSet<u32> = tracked.iter().map(|w| w.start).collect();
+        let ended: FxHashSet<u32> = tracked.iter().map(|w| w.end).collect();
+        let leftover = |keys: &[PixelKey], taken: &FxHashSet<u32>| -> FxHashMap<u32, Vec<u32>> {
+            let mut by_sprite: FxHashMap<u32, Vec<u32>> = FxHashMap::default();
+            for (i, k) in keys.iter().enumerate() {
+                if k.2 && !taken.contains(&(i as u32)) {
+                    by_sprite.entry(k.0).or_default().push(i as u32);
+                }
+            }
+            by_sprite
+        };
+        let (parents, children) = (leftover(parent.1, &started), leftover(child.1, &ended));
+        let mut sprites: Vec<&u32> = children.keys().collect();
+        sprites.sort_unstable();
+        for sprite in sprites {
+            let Some(starts) = parents.get(sprite) else {
+                continue;
+            };
+            let mut pairs: Vec<(f32, u32, u32)> = Vec::new();
+            for &j in &children[sprite] {
+                for &i in starts {
+                    let d = position(parent.0, i as usize).distance(position(child.0, j as usize));
+                    if d <= regroup {
+                        pairs.push((d, i, j));
+                    }
+                }
+            }
+            pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+            let (mut used_i, mut used_j) = (FxHashSet::default(), FxHashSet::default());
+            for (_, i, j) in pairs {
+                if !used_i.contains(&i) && !used_j.contains(&j) {
+                    used_i.insert(i);
+                    used_j.insert(j);
+                    tracked.push(TrackedPixel { start: i, end: j });
+                }
+            }
+        }
+        tracked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::game::{Entity, Sprite, Tag};
+    use crate::model::Rgb;
+    use std::sync::Arc;
+
+    fn canvas() -> SkyCanvas {
+        let limits = Limits::default();
+        SkyCanvas::new(20, 20, CanvasConfig::for_limits(&limits), &limits)
+    }
+
+    /// An invader turning into an explosion: a new sprite whose pixels lie near the old ones
+    /// but under other indices.
+    #[test]
+    fn a_sprite_that_changes_its_look_keeps_the_drones_of_nearby_pixels() {
+        let canvas = canvas();
+        let reach = Limits::default().reach(0.1);
+        let mut world = World::new(20, 20, 1);
+        let before = Sprite::from_rows(&["#.#"], |_| Rgb::WHITE);
+        // The same two pixels listed the other way round: the keys now point across the sprite.
+        let mut after = before.clone();
+        after.pixels.reverse();
+        let (before, after) = (Arc::new(before), Arc::new(after));
+        let id = world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(5.0, 5.0),
+            before,
+            Motion::Tracked,
+        ));
+        let parent = canvas.rasterize(&world).unwrap();
+        // The new look sits 0.3 cells (about 0.64 m, within one step's reach) from the old one.
+        let e = world.get_mut(id).unwrap();
+        e.sprite = after;
+        e.position = Vec2::new(5.0, 5.3);
+        let child = canvas.rasterize(&world).unwrap();
+        let by_key = SkyCanvas::tracking((&parent.0, &parent.1), (&child.0, &child.1), reach, 0.0);
+        let regrouped =
+            SkyCanvas::tracking((&parent.0, &parent.1), (&child.0, &child.1), reach, reach);
+        assert!(
+            by_key.is_empty(),
+            "the keys pair pixels two cells apart: {by_key:?}"
+        );
+        assert_eq!(regrouped.len(), 2, "{regrouped:?}");
+        for w in &regrouped {
+            let d = parent.0.pixels()[w.start as usize]
+                .position
+                .distance(child.0.pixels()[w.end as usize].position);
+            assert!(
+                d <= reach,
+                "paired {d} m apart, more than the reach {reach}"
+            );
+        }
+    }
+
+    #[test]
+    fn pixels_of_different_sprites_are_not_regrouped() {
+        let canvas = canvas();
+        let reach = Limits::default().reach(0.1);
+        let mut world = World::new(20, 20, 1);
+        let dot = Arc::new(Sprite::dot(Rgb::WHITE));
+        let a = world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(5.0, 5.0),
+            dot.clone(),
+            Motion::Tracked,
+        ));
+        let parent = canvas.rasterize(&world).unwrap();
+        world.despawn(a);
+        world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(5.2, 5.0),
+            dot,
+            Motion::Tracked,
+        ));
+        let child = canvas.rasterize(&world).unwrap();
+        let tracked =
+            SkyCanvas::tracking((&parent.0, &parent.1), (&child.0, &child.1), reach, reach);
+        assert!(tracked.is_empty(), "{tracked:?}");
     }
 }

@@ -16,17 +16,22 @@ pub struct ParkingVolume {
     /// High corner.
     pub max: Vec3,
     /// Hidden drones are placed within this distance (across the volume, ignoring its depth)
-    /// of a random pixel of the first frame, where there is room: sprites and the bullets they
-    /// fire need drones near them, not spread over the whole sky. 0: uniform over the volume.
+    /// of a random pixel of the first frame or of a place where pixels will need fresh drones,
+    /// where there is room: sprites and the bullets they fire need drones near them, not spread
+    /// over the whole sky. 0: uniform over the volume.
     pub cluster: f32,
 }
 
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
-/// placed at random in `parking` (most near the root's pixels, see [`ParkingVolume::cluster`]), at
-/// least `spacing` (itself at least the safe distance) from every other drone. Errors if there are fewer drones than pixels or the volume
-/// is too full.
+/// placed at random in `parking`, at least `spacing` (itself at least the safe distance) from
+/// every other drone: a third anywhere, a third near a pixel of the root, a third near a point
+/// of `demand` — where pixels will appear that no drone carries in (a game's
+/// bullets, sparks, new sprites), one point per appearance, so busier places get more drones
+/// (see [`ParkingVolume::cluster`]; with no demand, near the root instead). Errors if there are
+/// fewer drones than pixels or the volume is too full.
 pub fn initial_formation(
     root: &Frame,
+    demand: &[Vec3],
     drones: usize,
     limits: &Limits,
     parking: ParkingVolume,
@@ -49,6 +54,12 @@ pub fn initial_formation(
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_1a17);
     let wanted = drones - root.len();
+    let root_pixels: Vec<Vec3> = root.pixels().iter().map(|p| p.position).collect();
+    let demand = if demand.is_empty() {
+        &root_pixels[..]
+    } else {
+        demand
+    };
     let attempts_per_drone = 200;
     while positions.len() < drones {
         let mut placed = false;
@@ -58,15 +69,18 @@ pub fn initial_formation(
                 rng.random_range(parking.min.y..=parking.max.y),
                 rng.random_range(parking.min.z..=parking.max.z),
             );
-            // Two in three near a pixel (while there is room there), the rest anywhere, so no
-            // corner of the sky is far from a hidden drone.
-            let clustered = !positions.len().is_multiple_of(3);
-            if parking.cluster > 0.0
-                && clustered
-                && !root.is_empty()
-                && attempt < attempts_per_drone / 2
-            {
-                let near = root.pixels()[rng.random_range(0..root.len())].position;
+            // Most near where pixels will appear, some near the opening's pixels (while there
+            // is room there), a few anywhere, so no corner of the sky is without hidden drones.
+            // A third near where pixels will appear, a third near the opening's pixels (while
+            // there is room there), a third anywhere, so no corner of the sky is without
+            // hidden drones.
+            let centres = match positions.len() % 3 {
+                0 => &[][..],
+                1 => &root_pixels[..],
+                _ => demand,
+            };
+            if parking.cluster > 0.0 && !centres.is_empty() && attempt < attempts_per_drone / 2 {
+                let near = centres[rng.random_range(0..centres.len())];
                 let (r, a) = (
                     parking.cluster * rng.random::<f32>().sqrt(),
                     rng.random::<f32>() * std::f32::consts::TAU,

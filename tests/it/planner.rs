@@ -93,6 +93,7 @@ fn planner_for(tree: &FrameTree, drones: usize, seed: u64) -> Result<Spicomp, Pl
     let limits = Limits::default();
     let root = initial_formation(
         &tree.node(tree.root()).frame,
+        &[],
         drones,
         &limits,
         ParkingVolume {
@@ -222,4 +223,41 @@ proptest! {
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
     }
+}
+
+/// Hidden drones wait near where pixels will appear: with demand in the far corner of the sky,
+/// a good share parks there; without it, near the opening's pixels or anywhere.
+#[test]
+fn hidden_drones_park_near_the_demand_they_are_given() {
+    let limits = Limits::default();
+    let root = frame((0.0, 0.0), 3, 3, &[]);
+    let parking = ParkingVolume {
+        min: Vec3::new(-10.0, 3.1, 10.0),
+        max: Vec3::new(110.0, 3.1, 130.0),
+        cluster: 8.0,
+    };
+    let corner = Vec3::new(100.0, 0.0, 120.0);
+    let demand = vec![corner; 50];
+    let near_corner = |plan: &swarmcade::model::FramePlan| {
+        plan.positions[root.len()..]
+            .iter()
+            .filter(|p| Vec3::new(p.x, 0.0, p.z).distance(corner) < 8.5)
+            .count()
+    };
+    let drones = 309;
+    let with = initial_formation(&root, &demand, drones, &limits, parking, 1.6, 7).unwrap();
+    let without = initial_formation(&root, &[], drones, &limits, parking, 1.6, 7).unwrap();
+    let hidden = drones - root.len();
+    // A third of the hidden drones is sent to the corner, as many as there is room for within
+    // the cluster distance; spread uniformly, the corner's share of the sky is about 1 in 70.
+    assert!(
+        near_corner(&with) >= hidden / 6,
+        "{} of {hidden}",
+        near_corner(&with)
+    );
+    assert!(
+        near_corner(&without) < hidden / 20,
+        "{}",
+        near_corner(&without)
+    );
 }

@@ -586,7 +586,7 @@ fn engine_show(seed: u64, ticks: u64) -> (Show, Vec<TrackingSpec>) {
         max: Vec3::new(80.0, 9.0, 26.0),
         cluster: 0.0,
     };
-    let s0 = initial_formation(&root, 100, &limits, parking, 2.2, seed).unwrap();
+    let s0 = initial_formation(&root, &[], 100, &limits, parking, 2.2, seed).unwrap();
     let params = PlannerParams {
         seed,
         ..PlannerParams::default()
