@@ -89,6 +89,10 @@ const LOOKAHEAD_TICKS: u64 = 8;
 /// Most planned subtrees one call may send back for planning again.
 const MAX_REPLANS_PER_CALL: u32 = 512;
 
+/// Idle drones in the way that one pixel's relocation may send back to parking (each push is
+/// another relocation to plan and check).
+const MAX_PUSHES_PER_PIXEL: u32 = 2;
+
 /// Why one trial failed.
 enum TrialFailure {
     /// No sample can fix this (the frame tree itself is infeasible).
@@ -1397,6 +1401,7 @@ impl Spicomp {
                 .into_iter()
                 .filter(|&(i, _)| draft.is_free(i as usize, &parent_positions))
                 .collect();
+            let mut pushes_left = MAX_PUSHES_PER_PIXEL;
             for _ in 0..self.params.relocation_candidates {
                 let Some((i, _)) = sample_weighted(&mut self.rng, &options, self.params.epsilon)
                 else {
@@ -1407,10 +1412,46 @@ impl Spicomp {
                 let plan_j = self.plan.get(path[j]).expect("path planned");
                 let start = plan_j.positions[i as usize];
                 let ready = times[j] + self.hold_after(plan_j, i as usize);
-                if let Some(relocation) =
-                    self.find_relocation(tree, frame, path, &times, draft, i, j, start, ready, q)
+                let mut blockers = Vec::new();
+                let mut relocation = self.find_relocation(
+                    tree,
+                    frame,
+                    path,
+                    &times,
+                    draft,
+                    i,
+                    j,
+                    start,
+                    ready,
+                    q,
+                    &mut blockers,
+                );
+                // A dark drone standing idle in the way (next to the pixel, most often) is
+                // sent back to parking early enough to clear the way, and the paths tried
+                // again.
+                if relocation.is_none()
+                    && pushes_left > 0
+                    && let Some(&(u, at)) = blockers.first()
+                    && u != i
+                    && self.push_back(tree, frame, path, &times, draft, &earliest, u, at)
                 {
-                    self.apply_relocation(tree, path, &times, draft, j, &relocation, p);
+                    pushes_left -= 1;
+                    relocation = self.find_relocation(
+                        tree,
+                        frame,
+                        path,
+                        &times,
+                        draft,
+                        i,
+                        j,
+                        start,
+                        ready,
+                        q,
+                        &mut blockers,
+                    );
+                }
+                if let Some(relocation) = relocation {
+                    self.apply_relocation(tree, path, &times, draft, j, &relocation, Some(p));
                     served += 1;
                     break;
                 }
@@ -1435,6 +1476,7 @@ impl Spicomp {
         start: Vec3,
         ready: f64,
         target: Vec3,
+        blockers: &mut Vec<(u32, usize)>,
     ) -> Option<Relocation> {
         let t_frame = tree.time(frame);
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
@@ -1526,12 +1568,16 @@ impl Spicomp {
                 off_path: Vec::new(),
             })
             .find_map(|mut r| {
-                r.off_path =
-                    self.relocation_is_safe(tree, frame, path, times, draft, from_index, &r)?;
+                r.off_path = self.relocation_is_safe(
+                    tree, frame, path, times, draft, from_index, &r, blockers,
+                )?;
                 Some(r)
             })
     }
 
+    /// The safe modes in the subtrees off the branch if `r` is safe; where a drone standing
+    /// idle is in its way, that drone is noted in `blockers` (with the path index of the step).
+    #[allow(clippy::too_many_arguments)]
     fn relocation_is_safe(
         &self,
         tree: &FrameTree,
@@ -1541,6 +1587,7 @@ impl Spicomp {
         draft: &Draft,
         from_index: usize,
         r: &Relocation,
+        blockers: &mut Vec<(u32, usize)>,
     ) -> Option<Vec<(FrameId, OffPath)>> {
         let step = self.step;
         // Steps along the branch, into path frames after the earliest free one.
@@ -1552,10 +1599,14 @@ impl Spicomp {
             }
             let parent_positions = &self.plan.get(path[j - 1]).expect("planned").positions;
             let plan_g = self.plan.get(g).expect("planned");
-            if self
-                .first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
-                .is_some()
+            if let Some(u) =
+                self.first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
             {
+                let idle = plan_g.positions[u as usize] == parent_positions[u as usize]
+                    && plan_g.pixel_of[u as usize] == NO_PIXEL;
+                if idle {
+                    blockers.push((u, j));
+                }
                 return None;
             }
         }
@@ -1566,11 +1617,15 @@ impl Spicomp {
             .expect("planned")
             .positions;
         let last = r.step_move(times[path.len() - 1], step);
-        if last.speed(step as f32) > self.limits.max_speed
-            || self
-                .first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
-                .is_some()
+        if last.speed(step as f32) > self.limits.max_speed {
+            return None;
+        }
+        if let Some(u) =
+            self.first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
         {
+            if draft.is_free(u as usize, parent_positions) {
+                blockers.push((u, path.len()));
+            }
             return None;
         }
         // Subtrees hanging off the path after the earliest free frame: the drone was idle
@@ -1675,7 +1730,7 @@ impl Spicomp {
         draft: &mut Draft,
         from_index: usize,
         r: &Relocation,
-        pixel: usize,
+        pixel: Option<usize>,
     ) {
         let i = r.drone as usize;
         let intent = Arc::new(r.clone());
@@ -1723,8 +1778,69 @@ impl Spicomp {
             .positions;
         let last = r.step_move(times[path.len() - 1], self.step);
         draft.move_to(i, last.to, last.delay, parent_positions);
-        draft.plan.assign(pixel, i);
+        if let Some(pixel) = pixel {
+            draft.plan.assign(pixel, i);
+        }
         draft.own.set(i, true);
+    }
+
+    /// Sends idle drone `u`, standing in the way of a relocation in the step into path frame
+    /// `at` (or the frame being planned), straight back to the parking plane from its earliest
+    /// free state, if that is safe. Returns whether it went.
+    #[allow(clippy::too_many_arguments)]
+    fn push_back(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &mut Draft,
+        earliest: &[u16],
+        u: u32,
+        at: usize,
+    ) -> bool {
+        let Some(transit) = self.params.transit else {
+            return false;
+        };
+        let parent = *path.last().expect("path ends at the parent");
+        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        let e = earliest[u as usize] as usize;
+        if e >= at || !draft.is_free(u as usize, parent_positions) {
+            return false;
+        }
+        let plan_e = self.plan.get(path[e]).expect("path planned");
+        let start = plan_e.positions[u as usize];
+        let normal = transit.normal.normalize_or_zero();
+        let depth = start.dot(normal);
+        if depth < -0.01 || depth >= transit.parking - 0.01 {
+            return false; // not between the display and the parking plane
+        }
+        let target = start + normal * (transit.parking - depth);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let ready = times[e] + self.hold_after(plan_e, u as usize);
+        let ticks = (start.distance(target) as f64 / (vmax * self.step) - 1e-9).ceil();
+        let arrive = times[e]
+            + ((ready - times[e]) / self.step - 1e-9).ceil() * self.step
+            + ticks * self.step;
+        let t_frame = tree.time(frame);
+        if arrive > t_frame + 1e-9 {
+            return false;
+        }
+        let mut r = Relocation {
+            drone: u,
+            start,
+            points: waypoints(&[(ready, start), (arrive, target), (t_frame, target)]),
+            off_path: Vec::new(),
+        };
+        let mut ignored = Vec::new();
+        match self.relocation_is_safe(tree, frame, path, times, draft, e, &r, &mut ignored) {
+            Some(modes) => {
+                r.off_path = modes;
+                self.apply_relocation(tree, path, times, draft, e, &r, None);
+                true
+            }
+            None => false,
+        }
     }
 
     /// Records that `r` is under way at `frame` (logged, so a failed trial takes it back).
