@@ -89,6 +89,9 @@ const LOOKAHEAD_TICKS: u64 = 8;
 /// Most planned subtrees one call may send back for planning again.
 const MAX_REPLANS_PER_CALL: u32 = 512;
 
+/// Trials in a row short of exactly the same pixels after which a frame is given up early.
+const FUTILE_TRIALS: u32 = 4;
+
 /// Idle drones in the way that one pixel's relocation may send back to parking (each push is
 /// another relocation to plan and check).
 const MAX_PUSHES_PER_PIXEL: u32 = 2;
@@ -579,6 +582,7 @@ impl Spicomp {
         let path = tree.path_from_root(parent);
         let upcoming = self.upcoming_hops(tree, frame);
         let mut last_short = Vec::new();
+        let mut repeats = 0;
         let mut last_boxed = None;
         let may_be_short = self.short_until.is_some_and(|t| node.tick <= t);
         for trial in 1..=self.params.trial_max {
@@ -606,7 +610,10 @@ impl Spicomp {
                     ) = counts;
                     match failure {
                         TrialFailure::Fatal(e) => return Err(e),
-                        TrialFailure::Short(short) => last_short = short,
+                        TrialFailure::Short(short) => {
+                            repeats = if short == last_short { repeats + 1 } else { 1 };
+                            last_short = short;
+                        }
                         TrialFailure::Boxed { drone, at, by } => last_boxed = Some((drone, at, by)),
                     }
                 }
@@ -620,6 +627,11 @@ impl Spicomp {
                 });
             }
             self.check_trial_budget(tree, report)?;
+            // The same pixels short trial after trial: fresh samples are not what is missing
+            // (no free drone can reach them in time), so the time goes to other frames.
+            if repeats >= FUTILE_TRIALS {
+                break;
+            }
         }
         match last_boxed {
             Some((drone, at, by)) if last_short.is_empty() => Err(PlanError::Boxed {
