@@ -1,8 +1,9 @@
 //! `jumper` — the scene of the paper's Fig. 1: a character runs along platforms and jumps to
 //! hit a bonus brick, which pops a coin. The level scrolls past (pixel trajectory tracking:
-//! the ground's drones glide left); the character keeps its column and jumps, faster than a
-//! drone flies, by pixel hopping, always within the same few cells, so the hidden drones that
-//! serve one jump serve them all. Jump over pits and goombas (or stomp on them); each coin
+//! the drones of platforms, bricks and goombas glide left) over a floor that stands still with
+//! only its pits moving; the character keeps its column and jumps, faster than a drone flies,
+//! by pixel hopping, always within the same few cells, so the hidden drones that serve one
+//! jump serve them all. Jump over pits and goombas (or stomp on them); each coin
 //! and each stomp scores a point. Three lives; a life lost gives a few seconds of floating.
 //!
 //! Tree size: while the character stands on something there is a decision every tick (run or
@@ -50,6 +51,9 @@ const SQUASHED: Tag = Tag::Custom(3);
 const LIVES_SHOWN: Tag = Tag::Custom(4);
 /// An invisible entity whose `state` is the ticks of floating left after a life is lost.
 const SHIELD: Tag = Tag::Custom(10);
+/// The bottom row as drawn (the ground itself is invisible).
+const FLOOR: Tag = Tag::Custom(5);
+const FLOOR_COLOR: Rgb = Rgb::new(190, 100, 40);
 
 const HERO_COLORS: [Rgb; 3] = [
     Rgb::new(255, 60, 40),
@@ -97,18 +101,41 @@ impl Jumper {
         world.spawn(e)
     }
 
+    /// A stretch of ground: it scrolls with the level and holds the character up, but is not
+    /// drawn itself (its pixels are dark): the floor shows it (see [`Jumper::paint_floor`]).
     fn ground(world: &mut World, x: f32, length: usize) {
-        let row: String = (0..length)
-            .map(|i| if i.is_multiple_of(2) { 'a' } else { 'b' })
-            .collect();
-        let sprite = Sprite::from_rows(&[&row], |c| {
-            if c == 'a' {
-                Rgb::new(200, 110, 40)
-            } else {
-                Rgb::new(140, 70, 30)
-            }
-        });
+        let sprite = Sprite::rect(length as i32, 1, Rgb::new(0, 0, 0));
         Self::scenery(world, GROUND, Vec2::new(x, 0.0), Arc::new(sprite));
+    }
+
+    /// The floor: one pixel per column of the bottom row, lit where ground is under it, dark
+    /// over pits. It stands still while the ground scrolls, so only the cells at the edges of
+    /// pits change. A scrolling floor needed a fresh drone for every cell coming in at the
+    /// right edge and freed one at the left edge, a hundred metres away: the hidden drones
+    /// at the right ran out within seconds and the game held most of the time.
+    fn paint_floor(world: &mut World) {
+        let covered: Vec<(f32, f32)> = world
+            .entities()
+            .iter()
+            .filter(|e| e.tag == GROUND)
+            .map(|e| {
+                let (lo, hi) = e.bounds();
+                (lo.x.round(), hi.x.round())
+            })
+            .collect();
+        let Some(floor) = world.first_tagged_mut(FLOOR) else {
+            return;
+        };
+        let sprite = Arc::make_mut(&mut floor.sprite);
+        for (column, pixel) in sprite.pixels.iter_mut().enumerate() {
+            let x = column as f32;
+            let ground = covered.iter().any(|&(lo, hi)| lo <= x && x <= hi);
+            pixel.color = if ground {
+                FLOOR_COLOR
+            } else {
+                Rgb::new(0, 0, 0)
+            };
+        }
     }
 
     fn goomba(world: &mut World, x: f32) {
@@ -332,6 +359,13 @@ impl Game for Jumper {
 
     fn init(&self, world: &mut World) {
         Self::ground(world, 0.0, COLUMNS as usize);
+        let floor = Sprite::rect(COLUMNS as i32, 1, FLOOR_COLOR);
+        world.spawn(Entity::new(
+            FLOOR,
+            Vec2::ZERO,
+            Arc::new(floor),
+            Motion::Tracked,
+        ));
         Self::scenery(
             world,
             BRICK,
@@ -369,6 +403,7 @@ impl Game for Jumper {
         Self::shield(world);
         Self::move_hero(world, option);
         Self::extend_level(world);
+        Self::paint_floor(world);
     }
 
     fn on_collision(&self, world: &mut World, a: EntityId, b: EntityId) {
