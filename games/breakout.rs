@@ -240,8 +240,11 @@ impl Game for Breakout {
         (COLUMNS, ROWS)
     }
 
+    /// γ ≈ 4.8: the ball needs a fresh drone almost every tick wherever it flies, so hidden
+    /// drones must be near everywhere. Measured (`run breakout --ticks 300 --autoplay 1`):
+    /// 360 drones held 168 ticks, 540 held 32, 720 none.
     fn default_drones(&self) -> usize {
-        360
+        720
     }
 
     fn init(&self, world: &mut World) {
