@@ -826,9 +826,13 @@ impl Engine {
             tracking: next_node
                 .tracking
                 .iter()
+                // A tracked pixel planned short (its way blocked by a lost drone) is not
+                // carried: it is missing, and that is checked as a short pixel below.
                 .filter(|w| {
                     let d = root_plan.drone_of[w.start as usize];
-                    d != crate::model::NO_DRONE && !self.planner.is_lost(d)
+                    d != crate::model::NO_DRONE
+                        && !self.planner.is_lost(d)
+                        && next_plan.drone_of[w.end as usize] != crate::model::NO_DRONE
                 })
                 .map(|w| crate::verify::TrackingSpec {
                     from_tick_index: 0,
@@ -906,10 +910,19 @@ impl Engine {
     fn hold(&mut self) {
         let root = self.tree.root();
         let plan = self.planner.frame_plan(root).expect("root planned").clone();
-        let held = FramePlan {
+        let mut held = FramePlan {
             depart: vec![0.0; plan.drone_count()],
             ..plan.clone()
         };
+        // A drone lost since the root was planned cannot go on showing its pixel: held, the
+        // pixel goes short (and is reported). Kept, the verifier refused every held step and
+        // the show held for good.
+        for drone in held.drone_of.iter_mut() {
+            if *drone != crate::model::NO_DRONE && self.planner.is_lost(*drone) {
+                held.pixel_of[*drone as usize] = crate::model::NO_PIXEL;
+                *drone = crate::model::NO_DRONE;
+            }
+        }
         // Push the tree back unless the next frames are already held copies of this one.
         let next_is_copy = self
             .tree

@@ -135,6 +135,8 @@ impl FlightRecorder {
         let _ = pframe;
         let from_index = self.show.frames.len() - 1;
         let lost = &self.lost;
+        // A tracked pixel with no drone at either end (a lost drone's, or one planned short
+        // after a loss) is not carried: it is checked as a missing pixel instead.
         self.tracking.extend(
             tracking
                 .iter()
@@ -144,7 +146,8 @@ impl FlightRecorder {
                         .get(w.start as usize)
                         .copied()
                         .unwrap_or(u32::MAX);
-                    d != u32::MAX && !lost[d as usize]
+                    let carried = cplan.drone_of.get(w.end as usize).copied();
+                    d != u32::MAX && !lost[d as usize] && carried.is_some_and(|c| c != u32::MAX)
                 })
                 .map(|&w| (from_index, w)),
         );

@@ -292,3 +292,32 @@ fn a_trial_budget_makes_play_deterministic() {
     assert_eq!(cut_a, cut_b);
     assert!(a == b, "the same show twice");
 }
+
+/// After a loss, a sprite pixel whose way is blocked by the lost drone goes short for a frame.
+/// The step check used to demand that its drone carry it on all the same, refused every such
+/// step and held the show (273 refused steps in 1,200 ticks of the reliability issue's run).
+#[test]
+fn steps_with_pixels_short_after_a_loss_are_flown_not_refused() {
+    use swarmcade::controller::{Driver, run_headless};
+    let game = catalog::by_name("invaders").expect("a demo game");
+    let config = EngineConfig {
+        drones: game.default_drones(),
+        seed: 0,
+        tick_budget: std::time::Duration::from_secs(60),
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(game, config).expect("the game starts");
+    let mut driver = Driver::Autoplay(4);
+    run_headless(&mut engine, &mut driver, 100, |_, _| {});
+    engine.fail_drones(20);
+    run_headless(&mut engine, &mut driver, 60, |_, _| {});
+    let stats = engine.stats();
+    assert_eq!(stats.rejected_steps, 0, "refused: {:?}", stats.last_refusal);
+    let report = engine.verify_flight();
+    let unexpected = engine.unexpected_breaches(&report);
+    assert!(
+        unexpected.is_empty(),
+        "unexpected breach: {}",
+        unexpected[0]
+    );
+}
