@@ -1424,20 +1424,13 @@ impl Spicomp {
                 let plan_j = self.plan.get(path[j]).expect("path planned");
                 let start = plan_j.positions[i as usize];
                 let ready = times[j] + self.hold_after(plan_j, i as usize);
+                let attempt = |me: &Self, draft: &Draft, blockers: &mut Vec<(u32, usize)>| {
+                    me.find_relocation(
+                        tree, frame, path, &times, draft, i, j, start, ready, q, blockers,
+                    )
+                };
                 let mut blockers = Vec::new();
-                let mut relocation = self.find_relocation(
-                    tree,
-                    frame,
-                    path,
-                    &times,
-                    draft,
-                    i,
-                    j,
-                    start,
-                    ready,
-                    q,
-                    &mut blockers,
-                );
+                let mut relocation = attempt(self, draft, &mut blockers);
                 // A dark drone standing idle in the way (next to the pixel, most often) is
                 // sent back to parking early enough to clear the way, and the paths tried
                 // again.
@@ -1448,19 +1441,7 @@ impl Spicomp {
                     && self.push_back(tree, frame, path, &times, draft, &earliest, u, at)
                 {
                     pushes_left -= 1;
-                    relocation = self.find_relocation(
-                        tree,
-                        frame,
-                        path,
-                        &times,
-                        draft,
-                        i,
-                        j,
-                        start,
-                        ready,
-                        q,
-                        &mut blockers,
-                    );
+                    relocation = attempt(self, draft, &mut blockers);
                 }
                 if let Some(relocation) = relocation {
                     self.apply_relocation(tree, path, &times, draft, j, &relocation, Some(p));

@@ -36,8 +36,13 @@ fn fly(game: &Arc<dyn Game>, press: Option<(&str, u64)>, ticks: u64) -> Engine {
         }
         engine.tick();
     }
-    // Safe always; complete except for frames the engine reports it flew short (degraded after
-    // holding too long).
+    assert_only_reported_breaches(&engine);
+    engine
+}
+
+/// The flight is safe always, and complete except for the frames the engine reports it flew
+/// short (after a drone loss, or degraded after holding too long).
+fn assert_only_reported_breaches(engine: &Engine) {
     let report = engine.verify_flight();
     let unexpected = engine.unexpected_breaches(&report);
     assert!(
@@ -45,7 +50,6 @@ fn fly(game: &Arc<dyn Game>, press: Option<(&str, u64)>, ticks: u64) -> Engine {
         "unexpected breach: {}",
         unexpected[0]
     );
-    engine
 }
 
 /// Canvas cell of a shown pixel.
@@ -313,11 +317,5 @@ fn steps_with_pixels_short_after_a_loss_are_flown_not_refused() {
     run_headless(&mut engine, &mut driver, 60, |_, _| {});
     let stats = engine.stats();
     assert_eq!(stats.rejected_steps, 0, "refused: {:?}", stats.last_refusal);
-    let report = engine.verify_flight();
-    let unexpected = engine.unexpected_breaches(&report);
-    assert!(
-        unexpected.is_empty(),
-        "unexpected breach: {}",
-        unexpected[0]
-    );
+    assert_only_reported_breaches(&engine);
 }
