@@ -1149,6 +1149,9 @@ impl Spicomp {
                 if draft.tracked.get(i) && draft.tracked.get(j) && same_motion(&mi, &mj) {
                     return; // one sprite moving rigidly: distances stay as in the frame
                 }
+                if surely_clear(&mi, &mj, clearance) {
+                    return;
+                }
                 let d = min_distance_delayed(&mi, &mj, step);
                 if d < clearance {
                     out.push((i as u32, j as u32, d));
@@ -1318,7 +1321,8 @@ impl Spicomp {
                 to: plan.positions[u as usize],
                 delay: plan.depart[u as usize],
             };
-            if min_distance_delayed(mv, &mu, step) < clearance {
+            if !surely_clear(mv, &mu, clearance) && min_distance_delayed(mv, &mu, step) < clearance
+            {
                 hit = Some(u);
             }
         });
@@ -2115,6 +2119,13 @@ impl Draft {
 }
 
 /// Whether two moves are the same rigid translation over the step.
+/// Whether two moves in one step surely keep `clearance` apart, by a cheap bound: each drone
+/// stays within its move's length of where it starts, so starts farther apart than both
+/// lengths plus the clearance cannot conflict. Most neighbours pass, and skip the exact test.
+fn surely_clear(a: &DelayedMove, b: &DelayedMove, clearance: f32) -> bool {
+    a.from.distance(b.from) - a.from.distance(a.to) - b.from.distance(b.to) >= clearance
+}
+
 fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
     a.delay == b.delay && ((a.to - a.from) - (b.to - b.from)).length_squared() < 1e-10
 }
