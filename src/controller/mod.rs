@@ -538,15 +538,7 @@ impl Engine {
     pub fn finished_show(&self) -> (Show, Vec<crate::verify::TrackingSpec>) {
         let mut recorder = self.recorder.clone();
         recorder.finish();
-        let tracking = recorder
-            .tracking()
-            .iter()
-            .map(|&(i, w)| crate::verify::TrackingSpec {
-                from_tick_index: i,
-                start_pixel: w.start,
-                end_pixel: w.end,
-            })
-            .collect();
+        let tracking = recorder.tracking_specs();
         (recorder.into_show(), tracking)
     }
 
@@ -816,30 +808,21 @@ impl Engine {
             self.config.limits,
             self.hold_time(),
         );
+        for (_, lost) in &self.stats.failures {
+            for &d in lost {
+                step.mark_lost(d);
+            }
+        }
         step.record_step(
             (&root_node.frame, root_plan),
             (&next_node.frame, next_plan),
             next_node.tick,
             &next_node.tracking,
         );
+        // The recorder keeps the tracking the step asks of the flight (no drone at either end,
+        // or a lost one: not carried, checked as a short pixel below), as for the whole show.
         let options = VerifyOptions {
-            tracking: next_node
-                .tracking
-                .iter()
-                // A tracked pixel planned short (its way blocked by a lost drone) is not
-                // carried: it is missing, and that is checked as a short pixel below.
-                .filter(|w| {
-                    let d = root_plan.drone_of[w.start as usize];
-                    d != crate::model::NO_DRONE
-                        && !self.planner.is_lost(d)
-                        && next_plan.drone_of[w.end as usize] != crate::model::NO_DRONE
-                })
-                .map(|w| crate::verify::TrackingSpec {
-                    from_tick_index: 0,
-                    start_pixel: w.start,
-                    end_pixel: w.end,
-                })
-                .collect(),
+            tracking: step.tracking_specs(),
             ..VerifyOptions::default()
         };
         let report = verify(step.show(), &options);
@@ -910,19 +893,10 @@ impl Engine {
     fn hold(&mut self) {
         let root = self.tree.root();
         let plan = self.planner.frame_plan(root).expect("root planned").clone();
-        let mut held = FramePlan {
+        let held = FramePlan {
             depart: vec![0.0; plan.drone_count()],
             ..plan.clone()
         };
-        // A drone lost since the root was planned cannot go on showing its pixel: held, the
-        // pixel goes short (and is reported). Kept, the verifier refused every held step and
-        // the show held for good.
-        for drone in held.drone_of.iter_mut() {
-            if *drone != crate::model::NO_DRONE && self.planner.is_lost(*drone) {
-                held.pixel_of[*drone as usize] = crate::model::NO_PIXEL;
-                *drone = crate::model::NO_DRONE;
-            }
-        }
         // Push the tree back unless the next frames are already held copies of this one.
         let next_is_copy = self
             .tree

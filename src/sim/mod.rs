@@ -73,6 +73,18 @@ impl FlightRecorder {
         &self.tracking
     }
 
+    /// The same specifications in the verifier's terms.
+    pub fn tracking_specs(&self) -> Vec<crate::verify::TrackingSpec> {
+        self.tracking
+            .iter()
+            .map(|&(i, w)| crate::verify::TrackingSpec {
+                from_tick_index: i,
+                start_pixel: w.start,
+                end_pixel: w.end,
+            })
+            .collect()
+    }
+
     /// The show flown so far.
     pub fn show(&self) -> &Show {
         &self.show
