@@ -69,8 +69,6 @@ pub fn initial_formation(
                 rng.random_range(parking.min.y..=parking.max.y),
                 rng.random_range(parking.min.z..=parking.max.z),
             );
-            // Most near where pixels will appear, some near the opening's pixels (while there
-            // is room there), a few anywhere, so no corner of the sky is without hidden drones.
             // A third near where pixels will appear, a third near the opening's pixels (while
             // there is room there), a third anywhere, so no corner of the sky is without
             // hidden drones.

@@ -1428,24 +1428,24 @@ impl Spicomp {
                 let plan_j = self.plan.get(path[j]).expect("path planned");
                 let start = plan_j.positions[i as usize];
                 let ready = times[j] + self.hold_after(plan_j, i as usize);
-                let attempt = |me: &Self, draft: &Draft, blockers: &mut Vec<(u32, usize)>| {
+                let attempt = |me: &Self, draft: &Draft, blocker: &mut Option<(u32, usize)>| {
                     me.find_relocation(
-                        tree, frame, path, &times, draft, i, j, start, ready, q, blockers,
+                        tree, frame, path, &times, draft, i, j, start, ready, q, blocker,
                     )
                 };
-                let mut blockers = Vec::new();
-                let mut relocation = attempt(self, draft, &mut blockers);
+                let mut blocker = None;
+                let mut relocation = attempt(self, draft, &mut blocker);
                 // A dark drone standing idle in the way (next to the pixel, most often) is
                 // sent back to parking early enough to clear the way, and the paths tried
                 // again.
                 if relocation.is_none()
                     && pushes_left > 0
-                    && let Some(&(u, at)) = blockers.first()
+                    && let Some((u, at)) = blocker
                     && u != i
                     && self.push_back(tree, frame, path, &times, draft, &earliest, u, at)
                 {
                     pushes_left -= 1;
-                    relocation = attempt(self, draft, &mut blockers);
+                    relocation = attempt(self, draft, &mut blocker);
                 }
                 if let Some(relocation) = relocation {
                     self.apply_relocation(tree, path, &times, draft, j, &relocation, Some(p));
@@ -1473,15 +1473,12 @@ impl Spicomp {
         start: Vec3,
         ready: f64,
         target: Vec3,
-        blockers: &mut Vec<(u32, usize)>,
+        blocker: &mut Option<(u32, usize)>,
     ) -> Option<Relocation> {
         let t_frame = tree.time(frame);
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
         let per_tick = vmax * self.step;
-        let next_tick = |t: f64| {
-            let k = ((t - times[from_index]) / self.step - 1e-9).ceil();
-            times[from_index] + k * self.step
-        };
+        let next_tick = |t: f64| self.next_tick(times[from_index], t);
         let mut candidates: Vec<Vec<(f64, Vec3)>> = Vec::new();
         let lanes = self.params.transit.map_or(0, |t| t.lanes);
         for lane in 0..lanes {
@@ -1565,15 +1562,15 @@ impl Spicomp {
                 off_path: Vec::new(),
             })
             .find_map(|mut r| {
-                r.off_path = self.relocation_is_safe(
-                    tree, frame, path, times, draft, from_index, &r, blockers,
-                )?;
+                r.off_path = self
+                    .relocation_is_safe(tree, frame, path, times, draft, from_index, &r, blocker)?;
                 Some(r)
             })
     }
 
     /// The safe modes in the subtrees off the branch if `r` is safe; where a drone standing
-    /// idle is in its way, that drone is noted in `blockers` (with the path index of the step).
+    /// idle is in its way, the first such drone is kept in `blocker` (with the path index of
+    /// the step).
     #[allow(clippy::too_many_arguments)]
     fn relocation_is_safe(
         &self,
@@ -1584,7 +1581,7 @@ impl Spicomp {
         draft: &Draft,
         from_index: usize,
         r: &Relocation,
-        blockers: &mut Vec<(u32, usize)>,
+        blocker: &mut Option<(u32, usize)>,
     ) -> Option<Vec<(FrameId, OffPath)>> {
         let step = self.step;
         // Steps along the branch, into path frames after the earliest free one.
@@ -1602,7 +1599,7 @@ impl Spicomp {
                 let idle = plan_g.positions[u as usize] == parent_positions[u as usize]
                     && plan_g.pixel_of[u as usize] == NO_PIXEL;
                 if idle {
-                    blockers.push((u, j));
+                    blocker.get_or_insert((u, j));
                 }
                 return None;
             }
@@ -1621,7 +1618,7 @@ impl Spicomp {
             self.first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
         {
             if draft.is_free(u as usize, parent_positions) {
-                blockers.push((u, path.len()));
+                blocker.get_or_insert((u, path.len()));
             }
             return None;
         }
@@ -1781,6 +1778,11 @@ impl Spicomp {
         draft.own.set(i, true);
     }
 
+    /// The first tick at or after `t`, counting whole steps from the tick `origin`.
+    fn next_tick(&self, origin: f64, t: f64) -> f64 {
+        origin + ((t - origin) / self.step - 1e-9).ceil() * self.step
+    }
+
     /// Sends idle drone `u`, standing in the way of a relocation in the step into path frame
     /// `at` (or the frame being planned), straight back to the parking plane from its earliest
     /// free state, if that is safe. Returns whether it went.
@@ -1816,9 +1818,7 @@ impl Spicomp {
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
         let ready = times[e] + self.hold_after(plan_e, u as usize);
         let ticks = (start.distance(target) as f64 / (vmax * self.step) - 1e-9).ceil();
-        let arrive = times[e]
-            + ((ready - times[e]) / self.step - 1e-9).ceil() * self.step
-            + ticks * self.step;
+        let arrive = self.next_tick(times[e], ready) + ticks * self.step;
         let t_frame = tree.time(frame);
         if arrive > t_frame + 1e-9 {
             return false;
@@ -1829,7 +1829,7 @@ impl Spicomp {
             points: waypoints(&[(ready, start), (arrive, target), (t_frame, target)]),
             off_path: Vec::new(),
         };
-        let mut ignored = Vec::new();
+        let mut ignored = None;
         match self.relocation_is_safe(tree, frame, path, times, draft, e, &r, &mut ignored) {
             Some(modes) => {
                 r.off_path = modes;
@@ -2118,7 +2118,6 @@ impl Draft {
     }
 }
 
-/// Whether two moves are the same rigid translation over the step.
 /// Whether two moves in one step surely keep `clearance` apart, by a cheap bound: each drone
 /// stays within its move's length of where it starts, so starts farther apart than both
 /// lengths plus the clearance cannot conflict. Most neighbours pass, and skip the exact test.
@@ -2126,6 +2125,7 @@ fn surely_clear(a: &DelayedMove, b: &DelayedMove, clearance: f32) -> bool {
     a.from.distance(b.from) - a.from.distance(a.to) - b.from.distance(b.to) >= clearance
 }
 
+/// Whether two moves are the same rigid translation over the step.
 fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
     a.delay == b.delay && ((a.to - a.from) - (b.to - b.from)).length_squared() < 1e-10
 }
