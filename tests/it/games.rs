@@ -16,6 +16,19 @@ fn game(name: &str) -> Arc<dyn Game> {
     catalog::by_name(name).unwrap_or_else(|| panic!("no game {name}"))
 }
 
+/// A demo game at its default drone count with the replan time budget lifted, so what the
+/// planner finds (and so the show) cannot depend on how busy the machine is.
+pub(crate) fn unhurried_engine(name: &str, seed: u64) -> Engine {
+    let game = game(name);
+    let config = EngineConfig {
+        drones: game.default_drones(),
+        seed,
+        tick_budget: std::time::Duration::from_secs(60),
+        ..EngineConfig::default()
+    };
+    Engine::new(game, config).expect("the game starts")
+}
+
 fn engine(game: &Arc<dyn Game>) -> Engine {
     let config = EngineConfig {
         drones: game.default_drones(),
@@ -303,14 +316,7 @@ fn a_trial_budget_makes_play_deterministic() {
 #[test]
 fn steps_with_pixels_short_after_a_loss_are_flown_not_refused() {
     use swarmcade::controller::{Driver, run_headless};
-    let game = catalog::by_name("invaders").expect("a demo game");
-    let config = EngineConfig {
-        drones: game.default_drones(),
-        seed: 0,
-        tick_budget: std::time::Duration::from_secs(60),
-        ..EngineConfig::default()
-    };
-    let mut engine = Engine::new(game, config).expect("the game starts");
+    let mut engine = unhurried_engine("invaders", 0);
     let mut driver = Driver::Autoplay(4);
     run_headless(&mut engine, &mut driver, 100, |_, _| {});
     engine.fail_drones(20);

@@ -388,22 +388,12 @@ fn timing() {
     }
 }
 
-/// The demo games, compiled once for the whole test binary (in `games.rs`).
-use crate::games::catalog;
-
-/// A game played headless by its bot for `ticks` ticks, as the audience sees it then. The tick
-/// budget is lifted so the planner's result (and so the picture) cannot depend on how busy the
-/// machine is.
+/// A demo game (compiled once for the whole test binary, in `games.rs`) played headless by its
+/// bot for `ticks` ticks, as the audience sees it then. The tick budget is lifted so the
+/// planner's result (and so the picture) cannot depend on how busy the machine is.
 fn game_view(name: &str, ticks: u64) -> (Vec<DroneVisual>, Camera) {
-    use swarmcade::controller::{Driver, Engine, EngineConfig, run_headless};
-    let game = catalog::by_name(name).expect("a demo game");
-    let config = EngineConfig {
-        drones: game.default_drones(),
-        seed: 2,
-        tick_budget: std::time::Duration::from_secs(60),
-        ..EngineConfig::default()
-    };
-    let mut engine = Engine::new(game, config).expect("the game starts");
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = crate::games::unhurried_engine(name, 2);
     run_headless(&mut engine, &mut Driver::Autoplay(2), ticks, |_, _| {});
     let (show, _) = engine.finished_show();
     let mut drones = Vec::new();
