@@ -1,7 +1,9 @@
 //! `shapes` — the paper's benchmark game (§VII): simple geometric shapes circling on random
-//! cyclic paths (pixel trajectory tracking), firing small bullets (pixel hopping) when the
-//! player says so. With `options = 1` there are no decisions and shapes fire at random ticks:
-//! the linear show of `swarmcade sequence`.
+//! cyclic paths, spawning smaller shapes (one-pixel bullets) when the player says so. As in the
+//! paper, every pixel moves by trajectory tracking, the bullets too (they rise at 0.35 cells a
+//! tick, just under a drone's reach): only a bullet's first pixel needs a fresh drone, a hidden
+//! one brought next to the shape in time. With `options = 1` there are no decisions and shapes
+//! fire at random ticks: the linear show of `swarmcade sequence`.
 //!
 //! Tree size: one decision every `decide_every` ticks with `options` children, so a buffer of H
 //! ticks holds about options^(H / decide_every) leaves: 2 options every 3 ticks over 12 ticks
@@ -15,8 +17,8 @@ use swarmcade::model::Rgb;
 
 /// Cells of canvas each shape circles in.
 const LANE: u32 = 10;
-/// Bullet life in ticks.
-const BULLET_TICKS: u32 = 6;
+/// Bullet life in ticks (about 5 cells of flight).
+const BULLET_TICKS: u32 = 14;
 /// Bullets a shape may have in flight.
 const BULLETS_PER_SHAPE: usize = 1;
 /// Pixels a shape with its bullets needs, for sizing the scene to a pixel budget.
@@ -120,9 +122,9 @@ impl Shapes {
             Tag::Bullet,
             Vec2::new(x.round(), top.y + 1.0),
             sprite,
-            Motion::Hopping,
+            Motion::Tracked,
         )
-        .with_velocity(Vec2::new(0.0, 1.0))
+        .with_velocity(Vec2::new(0.0, 0.35))
         .with_lifetime(BULLET_TICKS)
         .despawn_offscreen();
         bullet.state = id.0 as i64;

@@ -26,8 +26,10 @@ pub struct CanvasConfig {
     /// Depth of the parking volume behind the transit plane where hidden drones start, metres
     /// (0: a single plane, which lets a drone leave it straight back without passing others).
     pub parking_depth: f32,
-    /// Hidden drones start parked within this distance (sideways) of the first frame's pixels,
-    /// where there is room, metres; 0 spreads them over the whole parking volume.
+    /// Hidden drones start parked within this distance (sideways) of the first frame's pixels
+    /// or of the places the game will need fresh drones, where there is room, metres (default:
+    /// two cells, so a parked drone is a few steps from where it is wanted); 0 spreads them
+    /// over the whole parking volume.
     pub parking_cluster: f32,
 }
 
@@ -41,7 +43,7 @@ impl CanvasConfig {
             transit_gap: 1.035 * limits.safe_distance,
             transit_lanes: 2,
             parking_depth: 0.0,
-            parking_cluster: 4.0 * limits.safe_distance * std::f32::consts::SQRT_2,
+            parking_cluster: 2.0 * limits.safe_distance * std::f32::consts::SQRT_2,
         }
     }
 }
