@@ -140,7 +140,7 @@ pub enum PlanError {
     },
     /// No drone can reach a pixel in time.
     #[error(
-        "frame at tick {tick} is {short} pixel(s) short: no free drone can reach pixel {pixel} at {position} by t = {time:.2} s (nearest free drone {nearest_distance:.2} m away, could arrive at t = {nearest_arrival:.2} s) after {trials} trials"
+        "frame at tick {tick} is {short} pixel(s) short: no free drone can reach pixel {pixel} at {position} by t = {time:.2} s (the first dark drone that could get there is {nearest_distance:.2} m away and would arrive at t = {nearest_arrival:.2} s) after {trials} trials"
     )]
     Unreachable {
         /// The frame.
@@ -155,9 +155,10 @@ pub enum PlanError {
         pixel: usize,
         /// Its position.
         position: Vec3,
-        /// Distance from the nearest free drone's earliest free position.
+        /// Distance to the pixel from the earliest free position of the dark drone that could
+        /// be there first.
         nearest_distance: f32,
-        /// Earliest time that drone could be there.
+        /// When that drone could be there at the earliest (straight line, full speed).
         nearest_arrival: f64,
         /// Trials made.
         trials: u32,

@@ -11,6 +11,10 @@
 //! relocation as a straight line checked against everything already planned — on the branch
 //! and, where the drone now holds a new place, in the branches hanging off it.
 //!
+//! With the backward search off (the paper's comparison) the forward search places the hidden
+//! drones itself: each step, for every pixel of the frames already below that needs a fresh
+//! drone, the nearest free drone flies one step towards it.
+//!
 //! Up to `Trial_max` fresh samples are tried per frame; a frame that still fails sends the
 //! search back to re-plan its parent (only frames planned in the same call: frames planned
 //! earlier are verified and may already be flying). Plans of frames that stay in the tree are
@@ -38,6 +42,9 @@ pub struct PlanReport {
     pub relocations: usize,
     /// Idle drones moved out of a tracked sprite's way.
     pub dodges: usize,
+    /// Hidden drones moved one step towards a pixel of a later frame by the forward search
+    /// (only with the backward search off).
+    pub steered: usize,
     /// Trials made over all frames.
     pub trials: u32,
     /// Times the search went back to re-plan a parent frame.
@@ -715,6 +722,9 @@ impl Spicomp {
             report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
             pending = open(&draft);
         }
+        if !self.params.backward_search {
+            report.steered += self.steer_hidden(parent, &mut draft);
+        }
         // Drones still idle go back to parking only now, so a drone on its way back can still
         // serve a pixel that reappears where it is.
         self.retreat_idle(parent, &mut draft, false);
@@ -939,6 +949,65 @@ impl Spicomp {
 
     /// How long drone `i` must hold still at the start of a step out of `plan`'s frame: a drone
     /// showing a pixel there holds it lit for the hold time.
+    /// The forward search's own placement of hidden drones (the backward search off): for
+    /// every pixel of the frames below that needs a fresh drone and has none waiting there, a
+    /// free drone (the nearest of those within [`LOOKAHEAD_TICKS`] steps) flies one
+    /// step towards it, where that step is safe. Returns how many drones were steered.
+    fn steer_hidden(&self, parent: FrameId, draft: &mut Draft) -> usize {
+        if draft.upcoming.positions.is_empty() {
+            return 0;
+        }
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let parent_positions = parent_plan.positions.clone();
+        let reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let radius = reach * LOOKAHEAD_TICKS as f32;
+        let clearance = self.clearance();
+        let targets = draft.upcoming.positions.clone();
+        let mut steered = 0;
+        for q in targets {
+            let mut waiting = false;
+            draft.grid.for_each_near(q, 0.05, |u| {
+                waiting |= draft.plan.positions[u as usize].distance(q) < 0.05;
+            });
+            if waiting {
+                continue;
+            }
+            let mut candidates: Vec<(u32, f32)> = Vec::new();
+            draft.grid.for_each_near(q, radius, |u| {
+                let i = u as usize;
+                let d = parent_positions[i].distance(q);
+                if d < radius && draft.is_free(i, &parent_positions) {
+                    candidates.push((u, d));
+                }
+            });
+            // Nearest first, so the drone steered in the step before (now the nearest) flies on
+            // instead of another one starting out each step.
+            candidates.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            for &(u, _) in candidates.iter().take(3) {
+                let i = u as usize;
+                let from = parent_positions[i];
+                let hold = self.hold_after(parent_plan, i);
+                let step = self.limits.reach(self.step - hold) * self.params.reach_margin;
+                let mv = DelayedMove {
+                    from,
+                    to: from + (q - from).clamp_length_max(step),
+                    delay: hold as f32,
+                };
+                let safe = !draft.blocks_open_pixel(mv.to, clearance)
+                    && self
+                        .first_conflict(&parent_positions, &draft.plan, &draft.grid, u, &mv)
+                        .is_none();
+                if safe {
+                    draft.move_to(i, mv.to, mv.delay, &parent_positions);
+                    draft.own.set(i, true);
+                    steered += 1;
+                    break;
+                }
+            }
+        }
+        steered
+    }
+
     fn hold_after(&self, plan: &FramePlan, i: usize) -> f64 {
         if plan.pixel_of[i] != NO_PIXEL {
             self.hold()
@@ -2004,8 +2073,8 @@ impl Spicomp {
         self.plan.insert(frame, draft.plan);
     }
 
-    /// Builds the failure report for a frame that stayed short: which pixel, and how near the
-    /// nearest free drone is.
+    /// Builds the failure report for a frame that stayed short: which pixel, and the dark drone
+    /// that could be there first (how far, and when).
     fn unreachable_error(
         &self,
         tree: &FrameTree,
@@ -2022,8 +2091,16 @@ impl Spicomp {
             .get(pixel)
             .map_or(Vec3::ZERO, |p| p.position);
         let earliest = self.earliest_free(tree, frame, path);
+        let parent_plan = self
+            .plan
+            .get(*path.last().expect("path"))
+            .expect("path planned");
+        // The dark drone that could be there first (its distance, and when it would arrive).
         let mut nearest = (f32::INFINITY, f64::INFINITY);
         for (i, &e) in earliest.iter().enumerate() {
+            if parent_plan.pixel_of[i] != NO_PIXEL || self.lost.get(i) {
+                continue;
+            }
             let j = if self.params.backward_search {
                 e as usize
             } else {
@@ -2031,9 +2108,10 @@ impl Spicomp {
             };
             let plan_j = self.plan.get(path[j]).expect("path planned");
             let d = plan_j.positions[i].distance(position);
-            if d < nearest.0 {
-                let ready = tree.time(path[j]) + self.hold_after(plan_j, i);
-                nearest = (d, ready + d as f64 / self.limits.max_speed as f64);
+            let ready = tree.time(path[j]) + self.hold_after(plan_j, i);
+            let arrival = ready + d as f64 / self.limits.max_speed as f64;
+            if arrival < nearest.1 {
+                nearest = (d, arrival);
             }
         }
         PlanError::Unreachable {

@@ -165,6 +165,33 @@ fn planned_trees_verify_on_every_branch() {
 }
 
 #[test]
+fn without_the_backward_search_the_forward_search_brings_hidden_drones_and_trees_verify() {
+    // The paper's comparison variant: no RelocateHidden, so hidden drones reach the dots only
+    // by being steered towards them, step by step, while the frames above them are planned.
+    let mut planned = 0;
+    for seed in 0..8 {
+        let tree = random_tree(seed, 7, 10);
+        let mut planner = planner_for(&tree, 80, seed).unwrap();
+        let mut params = planner.params().clone();
+        params.backward_search = false;
+        planner.set_params(params);
+        if let Ok(report) = planner.plan(&tree) {
+            assert_eq!(report.relocations, 0, "seed {seed}: no backward search");
+            assert!(
+                report.steered > 0,
+                "seed {seed}: the dots need steered drones"
+            );
+            assert_eq!(breaches_on_every_branch(&tree, &planner), 0, "seed {seed}");
+            planned += 1;
+        }
+    }
+    assert!(
+        planned >= 2,
+        "only {planned} of 8 trees planned forward-only"
+    );
+}
+
+#[test]
 fn replanning_an_unchanged_tree_reuses_the_plan() {
     let tree = random_tree(3, 5, 10);
     let mut planner = planner_for(&tree, 60, 3).unwrap();
