@@ -48,12 +48,13 @@ pub struct EngineArgs {
     /// Turn SPICOMP's backward search (RelocateHidden) off.
     #[arg(long)]
     pub no_backward: bool,
-    /// Replan time budget per tick, milliseconds.
-    #[arg(long, default_value_t = 100.0)]
-    pub budget_ms: f64,
-    /// Replan budget per tick in planner trials instead of wall-clock time: the same seed and
-    /// inputs then give the same show on any machine under any load (a tick may take longer
-    /// than its 100 ms).
+    /// Replan budget per tick in wall-clock milliseconds: the planner stops there, as in a
+    /// live show (the default of `play`, 100 ms). The show then depends on the machine's speed.
+    #[arg(long)]
+    pub budget_ms: Option<f64>,
+    /// Replan budget per tick in planner trials: the same seed and inputs give the same show
+    /// on any machine under any load; a replan that takes longer than the tick is counted as a
+    /// miss. The default of the headless commands (run, screenshot, record): 300.
     #[arg(long, conflicts_with = "budget_ms")]
     pub trial_budget: Option<u32>,
     /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
@@ -196,12 +197,28 @@ pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
 /// The largest swarm accepted (the largest show flown had about 15,900 drones).
 pub const MAX_DRONES: usize = 100_000;
 
+/// Replan trials per tick of the headless commands: on this project's 2-core machine a replan
+/// of the demo games at their default drone counts stays well under the 100 ms tick with it
+/// (see docs/experiments.md).
+pub const DEFAULT_TRIAL_BUDGET: u32 = 300;
+
+/// What stops each tick's replan when neither `--budget-ms` nor `--trial-budget` says.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Clock {
+    /// The wall clock (100 ms), as a live show must: `play`.
+    #[cfg_attr(not(feature = "render"), allow(dead_code))]
+    Live,
+    /// [`DEFAULT_TRIAL_BUDGET`] trials, so the same seed and inputs give the same show.
+    Deterministic,
+}
+
 /// Builds the engine for a game from the shared options.
 pub fn build_engine(
     game: Arc<dyn Game>,
     swarm: &SwarmArgs,
     engine: &EngineArgs,
     ticks: u64,
+    clock: Clock,
 ) -> anyhow::Result<Engine> {
     let limits = Limits::default();
     let drones = match (swarm.drones, swarm.ratio) {
@@ -232,11 +249,10 @@ pub fn build_engine(
     if engine.buffer == 0 {
         bail!("--buffer 0: the frame buffer needs at least 1 tick (try --buffer 12)");
     }
-    if !(engine.budget_ms.is_finite() && engine.budget_ms > 0.0 && engine.budget_ms <= 60_000.0) {
-        bail!(
-            "--budget-ms {}: give a time budget from 0 to 60000 ms (the tick is 100 ms)",
-            engine.budget_ms
-        );
+    if let Some(ms) = engine.budget_ms
+        && !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0)
+    {
+        bail!("--budget-ms {ms}: give a time budget from 0 to 60000 ms (the tick is 100 ms)");
     }
     if drones > MAX_DRONES {
         bail!(
@@ -248,14 +264,16 @@ pub fn build_engine(
         buffer_depth: engine.buffer,
         seed: swarm.seed,
         tree_limit: engine.tree_limit,
-        tick_budget: Duration::from_secs_f64(engine.budget_ms.max(0.0) / 1e3),
         ..EngineConfig::default()
     };
     config.planner.trial_max = engine.trial_max.max(1);
-    if let Some(trials) = engine.trial_budget {
-        // Deterministic: the trial budget alone stops the planner.
-        config.planner.trial_budget = Some(trials.max(1));
-        config.tick_budget = Duration::from_secs(3600);
+    match (engine.budget_ms, engine.trial_budget, clock) {
+        (Some(ms), _, _) => config.tick_budget = Duration::from_secs_f64(ms / 1e3),
+        (None, Some(trials), _) => config.planner.trial_budget = Some(trials.max(1)),
+        (None, None, Clock::Live) => {}
+        (None, None, Clock::Deterministic) => {
+            config.planner.trial_budget = Some(DEFAULT_TRIAL_BUDGET);
+        }
     }
     config.planner.backward_search = !engine.no_backward;
     config.degrade_after_held = engine.degrade_after;

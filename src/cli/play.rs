@@ -1,7 +1,7 @@
 //! `swarmcade play`: a game in a window, driven by the keyboard, the engine ticking in real
 //! time and the renderer drawing every drone where its trajectory has it at that instant.
 
-use super::common::{EngineArgs, FailArgs, SwarmArgs, build_engine, find_game, percentiles};
+use super::common::{Clock, EngineArgs, FailArgs, SwarmArgs, build_engine, find_game, percentiles};
 use super::view::view_bounds;
 use glam::Vec3;
 use std::process::ExitCode;
@@ -57,7 +57,13 @@ impl Drop for PlayApp {
 
 impl PlayApp {
     fn restart(&mut self) {
-        if let Ok(engine) = build_engine(self.game.clone(), &self.swarm, &self.engine_args, 600) {
+        if let Ok(engine) = build_engine(
+            self.game.clone(),
+            &self.swarm,
+            &self.engine_args,
+            600,
+            Clock::Live,
+        ) {
             self.engine = engine;
             self.show_time = 0.0;
         }
@@ -150,7 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut args = args;
     // A player would rather see a pixel missing for a moment than a frozen game.
     args.engine.degrade_after.get_or_insert(5);
-    let engine = build_engine(game.clone(), &args.swarm, &args.engine, 600)?;
+    let engine = build_engine(game.clone(), &args.swarm, &args.engine, 600, Clock::Live)?;
     let app = PlayApp {
         game,
         swarm: args.swarm,

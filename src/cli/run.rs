@@ -1,7 +1,7 @@
 //! `swarmcade run`: play a game headless and report planning figures and the verdict.
 
 use super::common::{
-    EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, percentiles,
+    Clock, EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, percentiles,
     play_with_failures,
 };
 use std::path::PathBuf;
@@ -39,7 +39,13 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let game = find_game(&args.game)?;
     let mut driver = args.input.driver(game.as_ref())?;
-    let mut engine = build_engine(game.clone(), &args.swarm, &args.engine, args.ticks)?;
+    let mut engine = build_engine(
+        game.clone(),
+        &args.swarm,
+        &args.engine,
+        args.ticks,
+        Clock::Deterministic,
+    )?;
     let drones = engine.planner().drone_count();
     println!(
         "{}: {} drones, buffer {} ticks, {} ticks",

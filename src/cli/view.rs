@@ -2,7 +2,7 @@
 //! the audience's view of it.
 
 use super::common::{
-    EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, play_with_failures,
+    Clock, EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, play_with_failures,
 };
 use glam::Vec3;
 use swarmcade::controller::Engine;
@@ -32,7 +32,7 @@ pub fn play_headless(
 ) -> anyhow::Result<Engine> {
     let game = find_game(game)?;
     let mut driver = input.driver(game.as_ref())?;
-    let mut engine = build_engine(game, swarm, engine_args, ticks)?;
+    let mut engine = build_engine(game, swarm, engine_args, ticks, Clock::Deterministic)?;
     play_with_failures(&mut engine, &mut driver, failures, ticks, |_, _| {});
     Ok(engine)
 }

@@ -46,7 +46,10 @@ pub struct EngineConfig {
     /// Planner parameters (its seed is derived from `seed`; its time budget from
     /// `tick_budget`).
     pub planner: PlannerParams,
-    /// Wall-clock time the replan may take each tick.
+    /// Wall-clock time the replan may take each tick: the planner stops there, unless
+    /// `planner.trial_budget` is set (then the trial budget alone stops it, so the same seed
+    /// and inputs give the same show on any machine, and a replan over this time only counts
+    /// as a miss).
     pub tick_budget: Duration,
     /// Largest frame tree the engine accepts.
     pub tree_limit: usize,
@@ -430,7 +433,10 @@ impl Engine {
         engine.check_drone_count()?;
         engine.plan_opening(root_plan, params)?;
         let mut params = engine.planner.params().clone();
-        params.time_budget = Some(engine.config.tick_budget);
+        params.time_budget = match engine.config.planner.trial_budget {
+            Some(_) => None,
+            None => Some(engine.config.tick_budget),
+        };
         params.trial_budget = engine.config.planner.trial_budget;
         engine.planner.set_params(params);
         Ok(engine)

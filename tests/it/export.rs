@@ -670,3 +670,40 @@ fn cli_exports_skyc_and_csv() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("sample rate"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `swarmcade run` budgets replans in planner trials by default, so the same seed and inputs
+/// export the same show file byte for byte, however busy the machine is.
+#[test]
+fn run_exports_the_same_file_for_the_same_seed() {
+    let dir = temp_dir("same-seed");
+    let files: Vec<Vec<u8>> = ["a.json", "b.json"]
+        .iter()
+        .map(|name| {
+            let path = dir.join(name);
+            let out = swarmcade(&[
+                "run",
+                "shapes",
+                "--drones",
+                "500",
+                "--ticks",
+                "60",
+                "--autoplay",
+                "3",
+                "--export",
+                path.to_str().unwrap(),
+            ]);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            std::fs::read(&path).unwrap()
+        })
+        .collect();
+    assert!(files[0].len() > 1000, "a show was written");
+    assert!(
+        files[0] == files[1],
+        "the same seed gave different show files"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
