@@ -8,7 +8,9 @@
 //!
 //! Tree size: while the character stands on something there is a decision every tick (run or
 //! jump); a jump lasts about 20 ticks without decisions. A 12-tick buffer therefore holds one
-//! running path with a jump branching off at every tick: 13 leaves and under 100 frames.
+//! running path with a jump branching off at every tick: 13 leaves and about 110 frames. Jump
+//! is only offered when it changes something (under a low ledge the character would only bump
+//! its head: offering that every tick doubled the tree each tick, to thousands of frames).
 //! Input latency: at most 2 ticks (0.2 s).
 
 use glam::Vec2;
@@ -228,6 +230,20 @@ impl Jumper {
             .any(|&(_, top, _, _)| (y - (top + 1.0)).abs() < 1e-3)
     }
 
+    /// Whether jumping now differs from running on: under a low ledge or a used brick the hero
+    /// only bumps its head, and offering that choice every tick would double the frame tree
+    /// each tick for nothing.
+    fn jump_matters(world: &World) -> bool {
+        let outcome = |option| {
+            let mut w = world.clone();
+            Self::shield(&mut w);
+            Self::move_hero(&mut w, Some(option));
+            let hero = w.first_tagged(HERO).map(|h| h.velocity);
+            (hero, w.score)
+        };
+        outcome(1) != outcome(0)
+    }
+
     /// Jumping, falling, landing on solids and bumping into them from below.
     fn move_hero(world: &mut World, option: Option<usize>) {
         let standing = Self::standing(world);
@@ -354,7 +370,10 @@ impl Game for Jumper {
     }
 
     fn default_drones(&self) -> usize {
-        190
+        // About 4.6 × the most pixels a frame shows: the character's jumps need a block of
+        // hidden drones waiting above it in every branch, and with 190 (2.3 ×) the swarm held
+        // for over half of a 300-tick run.
+        400
     }
 
     fn init(&self, world: &mut World) {
@@ -393,7 +412,8 @@ impl Game for Jumper {
     }
 
     fn decision(&self, world: &World) -> Option<Decision> {
-        (world.tick >= GET_SET && Self::standing(world)).then(|| Decision {
+        let open = world.tick >= GET_SET && Self::standing(world) && Self::jump_matters(world);
+        open.then(|| Decision {
             options: vec!["run", "jump"],
             default: 0,
         })

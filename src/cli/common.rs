@@ -52,9 +52,14 @@ pub struct EngineArgs {
     /// live show (the default of `play`, 100 ms). The show then depends on the machine's speed.
     #[arg(long)]
     pub budget_ms: Option<f64>,
-    /// Replan budget per tick in planner trials: the same seed and inputs give the same show
-    /// on any machine under any load; a replan that takes longer than the tick is counted as a
-    /// miss. The default of the headless commands (run, screenshot, record): 300.
+    /// Replan budget per tick in conflict queries, the planner's unit of work (about 1.1 µs
+    /// each on a 2-core laptop-class machine): the same seed and inputs give the same show on
+    /// any machine under any load; a replan that takes longer than the tick counts as a miss.
+    /// The default of the headless commands (run, screenshot, record): 60000.
+    #[arg(long, conflicts_with_all = ["budget_ms", "trial_budget"])]
+    pub work_budget: Option<u64>,
+    /// Replan budget per tick in planner trials (deterministic too, but a trial costs from
+    /// microseconds to milliseconds).
     #[arg(long, conflicts_with = "budget_ms")]
     pub trial_budget: Option<u32>,
     /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
@@ -197,10 +202,9 @@ pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
 /// The largest swarm accepted (the largest show flown had about 15,900 drones).
 pub const MAX_DRONES: usize = 100_000;
 
-/// Replan trials per tick of the headless commands: on this project's 2-core machine a replan
-/// of the demo games at their default drone counts stays well under the 100 ms tick with it
-/// (see docs/experiments.md).
-pub const DEFAULT_TRIAL_BUDGET: u32 = 300;
+/// Conflict queries per tick's replan for the headless commands: about 70 ms of planning on
+/// this project's 2-core machine, inside the 100 ms tick (see docs/experiments.md).
+pub const DEFAULT_WORK_BUDGET: u64 = 60_000;
 
 /// What stops each tick's replan when neither `--budget-ms` nor `--trial-budget` says.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -208,7 +212,8 @@ pub enum Clock {
     /// The wall clock (100 ms), as a live show must: `play`.
     #[cfg_attr(not(feature = "render"), allow(dead_code))]
     Live,
-    /// [`DEFAULT_TRIAL_BUDGET`] trials, so the same seed and inputs give the same show.
+    /// [`DEFAULT_WORK_BUDGET`] conflict queries, so the same seed and inputs give the same
+    /// show.
     Deterministic,
 }
 
@@ -267,13 +272,14 @@ pub fn build_engine(
         ..EngineConfig::default()
     };
     config.planner.trial_max = engine.trial_max.max(1);
-    match (engine.budget_ms, engine.trial_budget, clock) {
-        (Some(ms), _, _) => config.tick_budget = Duration::from_secs_f64(ms / 1e3),
-        (None, Some(trials), _) => config.planner.trial_budget = Some(trials.max(1)),
-        (None, None, Clock::Live) => {}
-        (None, None, Clock::Deterministic) => {
-            config.planner.trial_budget = Some(DEFAULT_TRIAL_BUDGET);
-        }
+    if let Some(ms) = engine.budget_ms {
+        config.tick_budget = Duration::from_secs_f64(ms / 1e3);
+    } else if let Some(trials) = engine.trial_budget {
+        config.planner.trial_budget = Some(trials.max(1));
+    } else if let Some(queries) = engine.work_budget {
+        config.planner.work_budget = Some(queries.max(1));
+    } else if clock == Clock::Deterministic {
+        config.planner.work_budget = Some(DEFAULT_WORK_BUDGET);
     }
     config.planner.backward_search = !engine.no_backward;
     config.degrade_after_held = engine.degrade_after;

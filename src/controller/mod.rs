@@ -16,7 +16,7 @@ pub use script::{Driver, InputScript, ScriptError, run_headless};
 
 use crate::game::{CanvasConfig, Game, SkyCanvas, World, step_world};
 use crate::model::{DecisionVariable, Frame, FrameError, FrameId, FramePlan, FrameTree, Show};
-use crate::motion::Limits;
+use crate::motion::{Limits, SpatialHash};
 use crate::planner::{ParkingVolume, PlanError, PlannerParams, Spicomp, initial_formation};
 use crate::sim::FlightRecorder;
 use crate::verify::{VerifyOptions, verify};
@@ -47,7 +47,7 @@ pub struct EngineConfig {
     /// `tick_budget`).
     pub planner: PlannerParams,
     /// Wall-clock time the replan may take each tick: the planner stops there, unless
-    /// `planner.trial_budget` is set (then the trial budget alone stops it, so the same seed
+    /// `planner.trial_budget` or `planner.work_budget` is set (then those alone stop it, so the same seed
     /// and inputs give the same show on any machine, and a replan over this time only counts
     /// as a miss).
     pub tick_budget: Duration,
@@ -194,7 +194,8 @@ const REHEARSALS: u64 = 4;
 const REHEARSAL_TICKS: u64 = 60;
 
 /// Where the game will need fresh drones: every position where a pixel appears that no tracked
-/// pixel carries in — a bullet's next hop, a spark, a new sprite — over a few short rehearsals
+/// pixel carries in and no pixel of the frame before stands within a step's reach of — a
+/// bullet's next hop, a spark, a new sprite — over a few short rehearsals
 /// of the game with options picked at random (seeded), as the frame tree explores them. Hidden
 /// drones are parked near these places (see [`initial_formation`]): a relocation takes several
 /// ticks, and the drones near a busy place are used up in seconds if they are spread over the
@@ -229,17 +230,49 @@ fn rehearse_demand(
                     .into_iter()
                     .map(|w| w.end)
                     .collect();
+            // A pixel with one of the frame before within reach is served by the drone there
+            // (a score redrawn in place, a sprite re-spawned where it was): no demand.
+            let mut before = SpatialHash::new(reach.max(0.1));
+            for (k, p) in frame.pixels().iter().enumerate() {
+                before.insert(p.position, k as u32);
+            }
+            let near_before = |at: glam::Vec3| {
+                let mut near = false;
+                before.for_each_near(at, reach, |k| {
+                    near |= frame.pixels()[k as usize].position.distance(at) <= reach;
+                });
+                near
+            };
             demand.extend(
                 next.pixels()
                     .iter()
                     .enumerate()
-                    .filter(|(j, _)| !carried.contains(&(*j as u32)))
+                    .filter(|(j, p)| !carried.contains(&(*j as u32)) && !near_before(p.position))
                     .map(|(_, p)| p.position),
             );
             (frame, keys) = (next, next_keys);
         }
     }
-    Ok(demand)
+    Ok(cap_repeats(demand))
+}
+
+/// Most times one place counts in the demand: a place wanted every tick (a character's jump
+/// cells) would otherwise draw nearly every demand-parked drone, and a place wanted now and
+/// then (a scrolling level's entry edge) none.
+const DEMAND_REPEATS: u32 = 4;
+
+/// Keeps each place (to the centimetre) at most [`DEMAND_REPEATS`] times, in first-seen order.
+fn cap_repeats(demand: Vec<glam::Vec3>) -> Vec<glam::Vec3> {
+    let mut seen: FxHashMap<(i32, i32, i32), u32> = FxHashMap::default();
+    demand
+        .into_iter()
+        .filter(|p| {
+            let key = (p * 100.0).round().as_ivec3();
+            let count = seen.entry((key.x, key.y, key.z)).or_default();
+            *count += 1;
+            *count <= DEMAND_REPEATS
+        })
+        .collect()
 }
 
 /// What one tick did.
@@ -305,7 +338,7 @@ struct Pending {
 
 /// How far ahead of a held formation the first frame the planner could not reach is kept at
 /// most: time enough to bring a hidden drone from parking to almost any pixel.
-const HOLD_LEAD_TICKS: u32 = 10;
+const HOLD_LEAD_TICKS: u32 = 30;
 
 /// Held copies inserted when the buffer first runs dry (short stalls stay short; the lead
 /// grows towards [`HOLD_LEAD_TICKS`] while the planner keeps failing).
@@ -402,6 +435,7 @@ impl Engine {
         });
         params.time_budget = None;
         params.trial_budget = None;
+        params.work_budget = None;
         let planner = Spicomp::new(&tree, root_plan.clone(), limits, params.clone());
         let hold = config.planner.hold_fraction as f64 * config.step;
         let recorder = FlightRecorder::new(
@@ -433,11 +467,11 @@ impl Engine {
         engine.check_drone_count()?;
         engine.plan_opening(root_plan, params)?;
         let mut params = engine.planner.params().clone();
-        params.time_budget = match engine.config.planner.trial_budget {
-            Some(_) => None,
-            None => Some(engine.config.tick_budget),
-        };
+        let deterministic = engine.config.planner.trial_budget.is_some()
+            || engine.config.planner.work_budget.is_some();
+        params.time_budget = (!deterministic).then_some(engine.config.tick_budget);
         params.trial_budget = engine.config.planner.trial_budget;
+        params.work_budget = engine.config.planner.work_budget;
         engine.planner.set_params(params);
         Ok(engine)
     }
@@ -469,7 +503,8 @@ impl Engine {
                     e @ (PlanError::Unreachable { .. }
                     | PlanError::Boxed { .. }
                     | PlanError::OutOfTime { .. }
-                    | PlanError::OutOfTrials { .. }),
+                    | PlanError::OutOfTrials { .. }
+                    | PlanError::OutOfWork { .. }),
                 ) => {
                     let unplanned = self.planner.unplanned(&self.tree);
                     if best.as_ref().is_none_or(|b| unplanned < b.0) {

@@ -37,6 +37,12 @@ pub struct PlannerParams {
     /// the time budget it does not depend on the machine or its load, so a show planned under
     /// it is the same on every run with the same seed and inputs.
     pub trial_budget: Option<u32>,
+    /// Stop planning after this many conflict queries in one call — one drone's step checked
+    /// against its neighbours, the planner's unit of work — and say so (`None`: no limit).
+    /// Like the trial budget it gives the same show on every run with the same seed and inputs;
+    /// unlike trials, whose cost varies a hundredfold, queries track time closely (about
+    /// 1.1 µs each on the 2-core development machine; see docs/experiments.md).
+    pub work_budget: Option<u64>,
     /// The backward search (RelocateHidden). Off: hidden drones are placed by the forward search
     /// alone, one step at a time (the paper's comparison).
     pub backward_search: bool,
@@ -84,6 +90,7 @@ impl Default for PlannerParams {
             trial_max: 20,
             time_budget: None,
             trial_budget: None,
+            work_budget: None,
             backward_search: true,
             epsilon: 0.05,
             hold_fraction: 0.6,
@@ -192,6 +199,16 @@ pub enum PlanError {
     OutOfTrials {
         /// The budget.
         budget: u32,
+        /// Frames left without a plan.
+        unplanned: usize,
+    },
+    /// The work budget ran out.
+    #[error(
+        "work budget of {budget} conflict queries ran out with {unplanned} frame(s) still unplanned"
+    )]
+    OutOfWork {
+        /// The budget.
+        budget: u64,
         /// Frames left without a plan.
         unplanned: usize,
     },

@@ -28,6 +28,7 @@ use glam::Vec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rustc_hash::{FxHashMap, FxHashSet};
+use std::cell::Cell;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -174,6 +175,8 @@ pub struct Spicomp {
     replans_left: u32,
     /// Relocations under way at a frame: in a child planned later, the drone flies on.
     intents: FxHashMap<FrameId, Vec<Arc<Relocation>>>,
+    /// Conflict queries made in this call (for the work budget).
+    queries: Cell<u64>,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -273,6 +276,7 @@ impl Spicomp {
             short_until: None,
             replans_left: 0,
             intents: FxHashMap::default(),
+            queries: Cell::new(0),
             params,
         };
         let root = tree.root();
@@ -448,6 +452,7 @@ impl Spicomp {
         self.refresh_subtree_bits(tree);
         let mut report = PlanReport::default();
         self.replans_left = MAX_REPLANS_PER_CALL;
+        self.queries.set(0);
         let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
         let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
         // Frames given up on in this call: their subtrees wait for the next call, while the rest
@@ -463,13 +468,17 @@ impl Spicomp {
                     unplanned: self.unplanned(tree),
                 });
             }
-            self.check_trial_budget(tree, &report)?;
+            self.check_budgets(tree, &report)?;
             match self.plan_frame(tree, frame, &mut report, start) {
                 Ok(()) => {
                     planned_here.insert(frame);
                     report.planned_frames += 1;
                 }
-                Err(error @ (PlanError::OutOfTime { .. } | PlanError::OutOfTrials { .. })) => {
+                Err(
+                    error @ (PlanError::OutOfTime { .. }
+                    | PlanError::OutOfTrials { .. }
+                    | PlanError::OutOfWork { .. }),
+                ) => {
                     return Err(error);
                 }
                 Err(error) => {
@@ -496,10 +505,19 @@ impl Spicomp {
         }
     }
 
-    /// Stops the call once it has made [`PlannerParams::trial_budget`] trials.
-    fn check_trial_budget(&self, tree: &FrameTree, report: &PlanReport) -> Result<(), PlanError> {
-        match self.params.trial_budget {
-            Some(budget) if report.trials >= budget => Err(PlanError::OutOfTrials {
+    /// Stops the call once it has made [`PlannerParams::trial_budget`] trials or
+    /// [`PlannerParams::work_budget`] conflict queries.
+    fn check_budgets(&self, tree: &FrameTree, report: &PlanReport) -> Result<(), PlanError> {
+        if let Some(budget) = self.params.trial_budget
+            && report.trials >= budget
+        {
+            return Err(PlanError::OutOfTrials {
+                budget,
+                unplanned: self.unplanned(tree),
+            });
+        }
+        match self.params.work_budget {
+            Some(budget) if self.queries.get() >= budget => Err(PlanError::OutOfWork {
                 budget,
                 unplanned: self.unplanned(tree),
             }),
@@ -633,7 +651,7 @@ impl Spicomp {
                     unplanned: self.unplanned(tree),
                 });
             }
-            self.check_trial_budget(tree, report)?;
+            self.check_budgets(tree, report)?;
             // The same pixels short trial after trial: fresh samples are not what is missing
             // (no free drone can reach them in time), so the time goes to other frames.
             if repeats >= FUTILE_TRIALS {
@@ -1378,6 +1396,7 @@ impl Spicomp {
         v: u32,
         mv: &DelayedMove,
     ) -> Option<u32> {
+        self.queries.set(self.queries.get() + 1);
         let step = self.step as f32;
         let clearance = self.clearance();
         let mut hit = None;

@@ -279,27 +279,37 @@ fn the_benchmark_tree_plans_and_verifies_on_every_branch() {
     }
 }
 
-/// Under a trial budget (instead of the wall-clock one) the same seed and inputs give the same
-/// show however loaded the machine is, even when the budget cuts the planner short.
+/// Under a trial or work budget (instead of the wall-clock one) the same seed and inputs give
+/// the same show however loaded the machine is, even when the budget cuts the planner short.
 #[test]
 fn a_trial_budget_makes_play_deterministic() {
+    budget_makes_play_deterministic(|params| params.trial_budget = Some(40), "trial budget");
+}
+
+#[test]
+fn a_work_budget_makes_play_deterministic() {
+    budget_makes_play_deterministic(|params| params.work_budget = Some(1500), "work budget");
+}
+
+fn budget_makes_play_deterministic(
+    set_budget: impl Fn(&mut swarmcade::planner::PlannerParams),
+    message: &str,
+) {
     use swarmcade::controller::{Driver, run_headless};
     let fly = || {
         let mut config = EngineConfig {
             drones: 600,
             seed: 3,
+            // A wall clock this generous never binds: only the budget under test does.
             tick_budget: std::time::Duration::from_secs(3600),
             ..EngineConfig::default()
         };
-        config.planner.trial_budget = Some(40);
+        set_budget(&mut config.planner);
         let scene = catalog::shapes::Shapes::for_pixels(400, 2, 3);
         let mut engine = Engine::new(Arc::new(scene), config).expect("the scene starts");
         let mut cut_short = 0;
         run_headless(&mut engine, &mut Driver::Autoplay(3), 60, |_, report| {
-            cut_short += report
-                .error
-                .as_ref()
-                .is_some_and(|e| e.contains("trial budget")) as u32;
+            cut_short += report.error.as_ref().is_some_and(|e| e.contains(message)) as u32;
         });
         (engine.finished_show().0, cut_short)
     };
