@@ -217,13 +217,15 @@ pub enum Clock {
     Deterministic,
 }
 
-/// Builds the engine for a game from the shared options.
+/// Builds the engine for a game from the shared options. `keep_flight`: keep the whole flown
+/// show (to export it); otherwise memory stays flat however long the run.
 pub fn build_engine(
     game: Arc<dyn Game>,
     swarm: &SwarmArgs,
     engine: &EngineArgs,
     ticks: u64,
     clock: Clock,
+    keep_flight: bool,
 ) -> anyhow::Result<Engine> {
     let limits = Limits::default();
     let drones = match (swarm.drones, swarm.ratio) {
@@ -283,6 +285,7 @@ pub fn build_engine(
     }
     config.planner.backward_search = !engine.no_backward;
     config.degrade_after_held = engine.degrade_after;
+    config.keep_flight = keep_flight;
     Engine::new(game, config).context("cannot start the game")
 }
 

@@ -63,6 +63,7 @@ impl PlayApp {
             &self.engine_args,
             600,
             Clock::Live,
+            true,
         ) {
             self.engine = engine;
             self.show_time = 0.0;
@@ -156,7 +157,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut args = args;
     // A player would rather see a pixel missing for a moment than a frozen game.
     args.engine.degrade_after.get_or_insert(5);
-    let engine = build_engine(game.clone(), &args.swarm, &args.engine, 600, Clock::Live)?;
+    let engine = build_engine(
+        game.clone(),
+        &args.swarm,
+        &args.engine,
+        600,
+        Clock::Live,
+        true,
+    )?;
     let app = PlayApp {
         game,
         swarm: args.swarm,

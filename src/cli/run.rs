@@ -45,6 +45,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         &args.engine,
         args.ticks,
         Clock::Deterministic,
+        args.export.is_some() || args.skyc.is_some(),
     )?;
     let drones = engine.planner().drone_count();
     println!(

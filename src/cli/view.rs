@@ -32,7 +32,7 @@ pub fn play_headless(
 ) -> anyhow::Result<Engine> {
     let game = find_game(game)?;
     let mut driver = input.driver(game.as_ref())?;
-    let mut engine = build_engine(game, swarm, engine_args, ticks, Clock::Deterministic)?;
+    let mut engine = build_engine(game, swarm, engine_args, ticks, Clock::Deterministic, true)?;
     play_with_failures(&mut engine, &mut driver, failures, ticks, |_, _| {});
     Ok(engine)
 }

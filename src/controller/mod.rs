@@ -62,7 +62,15 @@ pub struct EngineConfig {
     /// pixels the planner cannot serve so the game goes on, degraded but safe. `None`: hold as
     /// long as it takes (every flown frame then complete).
     pub degrade_after_held: Option<u32>,
+    /// Keep the whole flown show (for export). Off, the flight is verified and let go every
+    /// [`SETTLE_FRAMES`] frames, so memory stays flat over a long show;
+    /// [`Engine::finished_show`] then holds only the stretch since the last settling, while
+    /// [`Engine::verify_flight`] still judges the whole flight.
+    pub keep_flight: bool,
 }
+
+/// Frames of flight kept before they are verified and let go, when the flight is not kept.
+pub const SETTLE_FRAMES: usize = 600;
 
 impl Default for EngineConfig {
     fn default() -> EngineConfig {
@@ -79,6 +87,7 @@ impl Default for EngineConfig {
             verify_steps: true,
             lead_in_ticks: 10,
             degrade_after_held: None,
+            keep_flight: true,
         }
     }
 }
@@ -275,6 +284,23 @@ fn cap_repeats(demand: Vec<glam::Vec3>) -> Vec<glam::Vec3> {
         .collect()
 }
 
+/// The independent verifier's report on one stretch of flight; after the first, a stretch's
+/// first frame was judged with the stretch before.
+fn verify_stretch(
+    show: &Show,
+    tracking: Vec<crate::verify::TrackingSpec>,
+    follows_another: bool,
+) -> crate::verify::Report {
+    verify(
+        show,
+        &VerifyOptions {
+            tracking,
+            context_frames: follows_another as usize,
+            ..VerifyOptions::default()
+        },
+    )
+}
+
 /// What one tick did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TickReport {
@@ -356,6 +382,9 @@ pub struct Engine {
     worlds: FxHashMap<FrameId, (World, Vec<PixelKey>)>,
     planner: Spicomp,
     recorder: FlightRecorder,
+    /// The verifier's report on the stretches of flight already let go (see
+    /// [`EngineConfig::keep_flight`]).
+    settled: Option<crate::verify::Report>,
     pending: Vec<Pending>,
     stats: EngineStats,
     /// Planning is forced to fail while this is non-zero (a test hook for resilience).
@@ -455,6 +484,7 @@ impl Engine {
             worlds,
             planner,
             recorder,
+            settled: None,
             pending: Vec::new(),
             stats: EngineStats::default(),
             forced_failures: 0,
@@ -604,13 +634,29 @@ impl Engine {
     /// Verifies the whole flight so far with the independent verifier.
     pub fn verify_flight(&self) -> crate::verify::Report {
         let (show, tracking) = self.finished_show();
-        verify(
-            &show,
-            &VerifyOptions {
-                tracking,
-                ..VerifyOptions::default()
-            },
-        )
+        let latest = verify_stretch(&show, tracking, self.settled.is_some());
+        match &self.settled {
+            Some(settled) => {
+                let mut whole = settled.clone();
+                whole.append(latest, VerifyOptions::default().max_reported);
+                whole
+            }
+            None => latest,
+        }
+    }
+
+    /// When the flight is not kept, verifies the frames recorded so far and lets them go once
+    /// there are [`SETTLE_FRAMES`] of them.
+    fn settle_flight(&mut self) {
+        if self.config.keep_flight || self.recorder.frames() < SETTLE_FRAMES {
+            return;
+        }
+        let (show, tracking) = self.recorder.take_settled();
+        let report = verify_stretch(&show, tracking, self.settled.is_some());
+        match &mut self.settled {
+            Some(settled) => settled.append(report, VerifyOptions::default().max_reported),
+            None => self.settled = Some(report),
+        }
     }
 
     /// Figures so far.
@@ -926,6 +972,7 @@ impl Engine {
         if let Ok(removed) = self.tree.advance_root(next) {
             self.forget(&removed);
         }
+        self.settle_flight();
     }
 
     /// The buffer ran dry: the swarm holds the current formation, and the frame tree is pushed
@@ -972,6 +1019,7 @@ impl Engine {
         if let Ok(removed) = self.tree.advance_root(first) {
             self.forget(&removed);
         }
+        self.settle_flight();
     }
 
     /// While the swarm holds and the frame after the held copies still has no plan, keeps

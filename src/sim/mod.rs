@@ -170,6 +170,48 @@ impl FlightRecorder {
         });
     }
 
+    /// Frames recorded since the start or the last [`FlightRecorder::take_settled`].
+    pub fn frames(&self) -> usize {
+        self.show.frames.len()
+    }
+
+    /// Hands over the flight recorded so far — a complete show from the first recorded frame
+    /// to the last, with its tracking specifications — and starts afresh at the last frame
+    /// with every drone where it is and as lit as it is, so a long flight can be verified in
+    /// stretches and kept in flat memory. The last frame opens the next stretch.
+    pub fn take_settled(&mut self) -> (Show, Vec<crate::verify::TrackingSpec>) {
+        let last = self
+            .show
+            .frames
+            .last()
+            .cloned()
+            .expect("a recorder has frames");
+        let t = last.t;
+        let drones = self
+            .show
+            .drones
+            .iter()
+            .map(|d| {
+                let mut track = DroneTrack::default();
+                track
+                    .path
+                    .push(t, d.path.position_at(t))
+                    .expect("first waypoint");
+                track.set_light(t, d.color_at(t));
+                track
+            })
+            .collect();
+        let fresh = Show {
+            step: self.show.step,
+            limits: self.show.limits,
+            drones,
+            frames: vec![last],
+        };
+        let tracking = self.tracking_specs();
+        self.tracking.clear();
+        (std::mem::replace(&mut self.show, fresh), tracking)
+    }
+
     /// Ends the flight: lights out one step after the last frame (a hopping pixel's hold).
     pub fn finish(&mut self) {
         let t = self.last_time() + self.hold.min(self.show.step);

@@ -54,6 +54,9 @@ pub struct VerifyOptions {
     pub tracking: Vec<TrackingSpec>,
     /// Store at most this many breaches of each kind (all are counted).
     pub max_reported: usize,
+    /// The first this many frames are context: shown before the stretch of flight judged (and
+    /// judged with the stretch before), so their pixels are not judged or counted again.
+    pub context_frames: usize,
 }
 
 impl Default for VerifyOptions {
@@ -66,6 +69,7 @@ impl Default for VerifyOptions {
             time_tolerance: 1e-6,
             tracking: Vec::new(),
             max_reported: 1000,
+            context_frames: 0,
         }
     }
 }
@@ -131,6 +135,32 @@ impl Report {
     /// Whether no breach was found.
     pub fn is_clean(&self) -> bool {
         self.counts.total() == 0
+    }
+
+    /// Adds the report on the next stretch of the same flight, verified with this one's last
+    /// frame as context ([`VerifyOptions::context_frames`]); a separation breach at that very
+    /// instant would be counted in both. Keeps at most `max_reported` breaches.
+    pub fn append(&mut self, mut later: Report, max_reported: usize) {
+        let room = max_reported.saturating_sub(self.breaches.len());
+        self.breaches
+            .extend(std::mem::take(&mut later.breaches).into_iter().take(room));
+        self.counts.merge(&later.counts);
+        self.drones = self.drones.max(later.drones);
+        let weight = |r: &Report| r.pixels_checked as f64;
+        let total = weight(self) + weight(&later);
+        if total > 0.0 {
+            self.mean_visible_fraction = (self.mean_visible_fraction * weight(self)
+                + later.mean_visible_fraction * weight(&later))
+                / total;
+        }
+        self.frames += later.frames;
+        self.pixels_checked += later.pixels_checked;
+        if later.min_separation.0 < self.min_separation.0 {
+            self.min_separation = later.min_separation;
+        }
+        self.max_speed = self.max_speed.max(later.max_speed);
+        self.start_time = self.start_time.min(later.start_time);
+        self.end_time = self.end_time.max(later.end_time);
     }
 
     /// One line, e.g. `verdict: OK (0 breaches; min separation 1.523 m, max speed 7.98 m/s)` or
@@ -404,11 +434,14 @@ pub fn verify(show: &Show, options: &VerifyOptions) -> Report {
     let mut drone_at: Vec<Option<Vec<u32>>> = vec![None; show.frames.len()];
     let mut at_pixel: Vec<Vec<u64>> = Vec::with_capacity(valid_frames.len());
     for (out, &(fi, _)) in outs.into_iter().zip(&valid_frames) {
+        drone_at[fi] = Some(out.drone_at);
+        at_pixel.push(out.at_pixel);
+        if fi < options.context_frames {
+            continue;
+        }
         pixels_checked += out.pixels_checked;
         rendered += out.rendered;
         visible += out.visible;
-        drone_at[fi] = Some(out.drone_at);
-        at_pixel.push(out.at_pixel);
         sink.absorb(out.sink);
     }
     drop(indexes);
@@ -479,7 +512,7 @@ pub fn verify(show: &Show, options: &VerifyOptions) -> Report {
         breaches,
         counts: sink.counts,
         drones: show.drones.len(),
-        frames: show.frames.len(),
+        frames: show.frames.len().saturating_sub(options.context_frames),
         pixels_checked,
         min_separation,
         max_speed: top_speed as f32,

@@ -335,3 +335,47 @@ fn steps_with_pixels_short_after_a_loss_are_flown_not_refused() {
     assert_eq!(stats.rejected_steps, 0, "refused: {:?}", stats.last_refusal);
     assert_only_reported_breaches(&engine);
 }
+
+/// A flight that is not kept is verified in stretches and let go (flat memory over a long
+/// show), and the verdict on it is the one on the whole flight kept: the same breaches (here
+/// the short frames after a loss, in the first stretch), the same closest pair.
+#[test]
+fn a_flight_verified_in_stretches_gets_the_verdict_of_the_whole() {
+    use swarmcade::controller::{Driver, SETTLE_FRAMES, run_headless};
+    let fly = |keep_flight: bool| {
+        let game = game("invaders");
+        let mut config = EngineConfig {
+            drones: game.default_drones(),
+            seed: 2,
+            keep_flight,
+            ..EngineConfig::default()
+        };
+        config.planner.work_budget = Some(60_000);
+        let mut engine = Engine::new(game, config).expect("the game starts");
+        let mut driver = Driver::Autoplay(4);
+        run_headless(&mut engine, &mut driver, 80, |_, _| {});
+        engine.fail_drones(20);
+        run_headless(
+            &mut engine,
+            &mut driver,
+            SETTLE_FRAMES as u64 + 60,
+            |_, _| {},
+        );
+        let kept_frames = engine.finished_show().0.frames.len();
+        (engine.verify_flight(), kept_frames)
+    };
+    let (whole, all_frames) = fly(true);
+    let (stretches, last_stretch) = fly(false);
+    assert!(
+        whole.counts.total() > 0,
+        "the loss leaves some frames short"
+    );
+    assert_eq!(stretches.counts, whole.counts);
+    assert_eq!(stretches.breaches, whole.breaches);
+    assert_eq!(stretches.frames, whole.frames);
+    assert_eq!(stretches.min_separation, whole.min_separation);
+    assert!(
+        last_stretch < all_frames / 2,
+        "{last_stretch} of {all_frames} frames kept"
+    );
+}
