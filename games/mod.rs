@@ -25,3 +25,20 @@ pub fn all() -> Vec<Arc<dyn Game>> {
 pub fn by_name(name: &str) -> Option<Arc<dyn Game>> {
     all().into_iter().find(|g| g.name() == name)
 }
+
+/// The game called `name`, its scene sized for `drones` where the game scales: `shapes` (the
+/// paper's gameplays size the scene to the swarm: a pixel budget of two thirds of the drones,
+/// as `swarmcade tree` uses) and `gun` (a canvas whose parking holds the swarm). Other games
+/// have one scene.
+pub fn sized_for(name: &str, drones: usize) -> Option<Arc<dyn Game>> {
+    let safe = 1.5;
+    match name {
+        "shapes" => Some(Arc::new(shapes::Shapes::for_pixels(drones * 2 / 3, 2, 3))),
+        "gun" => Some(Arc::new(gun::Gun::for_drones(
+            drones,
+            safe * std::f32::consts::SQRT_2,
+            safe,
+        ))),
+        _ => by_name(name),
+    }
+}

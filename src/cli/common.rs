@@ -188,9 +188,14 @@ pub fn print_troubled_tick(tick: &swarmcade::controller::TickReport) {
     }
 }
 
-/// Finds a game by name, with the list of names when there is none.
-pub fn find_game(name: &str) -> anyhow::Result<Arc<dyn Game>> {
-    match crate::games::by_name(name) {
+/// Finds a game by name, with the list of names when there is none; with `--drones`, a game
+/// whose scene scales (`shapes`, `gun`) is sized for the swarm.
+pub fn find_game(name: &str, swarm: &SwarmArgs) -> anyhow::Result<Arc<dyn Game>> {
+    let found = match swarm.drones {
+        Some(drones) => crate::games::sized_for(name, drones),
+        None => crate::games::by_name(name),
+    };
+    match found {
         Some(g) => Ok(g),
         None => {
             let names: Vec<&str> = crate::games::all().iter().map(|g| g.name()).collect();

@@ -153,7 +153,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !swarmcade::render::display_available() {
         anyhow::bail!(swarmcade::render::RenderError::NoDisplay);
     }
-    let game = find_game(&args.game)?;
+    let game = find_game(&args.game, &args.swarm)?;
     let mut args = args;
     // A player would rather see a pixel missing for a moment than a frozen game.
     args.engine.degrade_after.get_or_insert(5);

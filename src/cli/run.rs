@@ -37,7 +37,7 @@ pub struct Args {
 
 /// Runs `swarmcade run`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let game = find_game(&args.game)?;
+    let game = find_game(&args.game, &args.swarm)?;
     let mut driver = args.input.driver(game.as_ref())?;
     let mut engine = build_engine(
         game.clone(),

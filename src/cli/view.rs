@@ -30,7 +30,7 @@ pub fn play_headless(
     failures: &FailArgs,
     ticks: u64,
 ) -> anyhow::Result<Engine> {
-    let game = find_game(game)?;
+    let game = find_game(game, swarm)?;
     let mut driver = input.driver(game.as_ref())?;
     let mut engine = build_engine(game, swarm, engine_args, ticks, Clock::Deterministic, true)?;
     play_with_failures(&mut engine, &mut driver, failures, ticks, |_, _| {});

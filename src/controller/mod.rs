@@ -69,8 +69,9 @@ pub struct EngineConfig {
     pub keep_flight: bool,
 }
 
-/// Frames of flight kept before they are verified and let go, when the flight is not kept.
-pub const SETTLE_FRAMES: usize = 600;
+/// Frames of flight kept before they are verified and let go, when the flight is not kept
+/// (10 s: at 16,000 drones a minute of flight is over 150 MB).
+pub const SETTLE_FRAMES: usize = 100;
 
 impl Default for EngineConfig {
     fn default() -> EngineConfig {

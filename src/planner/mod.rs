@@ -38,7 +38,8 @@ pub struct PlannerParams {
     /// it is the same on every run with the same seed and inputs.
     pub trial_budget: Option<u32>,
     /// Stop planning after this many conflict queries in one call — one drone's step checked
-    /// against its neighbours, the planner's unit of work — and say so (`None`: no limit).
+    /// against its neighbours, the planner's unit of work; each trial is charged a quarter of a
+    /// query per drone for its set-up — and say so (`None`: no limit).
     /// Like the trial budget it gives the same show on every run with the same seed and inputs;
     /// unlike trials, whose cost varies a hundredfold, queries track time closely (about
     /// 1.1 µs each on the 2-core development machine; see docs/experiments.md).

@@ -94,6 +94,11 @@ enum Undo {
 /// How far below a frame the planner looks for pixels that pre-positioned drones wait for.
 const LOOKAHEAD_TICKS: u64 = 8;
 
+/// Drones per conflict query a trial is charged for its set-up in the work budget: measured,
+/// a trial's fixed cost is about 0.25 µs per drone (1,000 drones: 0.25 ms; 16,000: 4 ms) and a
+/// query about 1 µs.
+const TRIAL_QUERIES_PER_DRONE: usize = 4;
+
 /// Most planned subtrees one call may send back for planning again.
 const MAX_REPLANS_PER_CALL: u32 = 512;
 
@@ -614,6 +619,10 @@ impl Spicomp {
             // After a drone loss, a frame may go short rather than hold the show (second try on).
             let accept_short = may_be_short && trial >= 2;
             report.trials += 1;
+            // A trial's own set-up (the draft's copies of the swarm's state, the passes over
+            // every drone) costs about a quarter of a conflict query per drone.
+            self.queries
+                .set(self.queries.get() + (self.drones / TRIAL_QUERIES_PER_DRONE) as u64);
             let savepoint = self.undo_log.len();
             let counts = (
                 report.forward_assignments,

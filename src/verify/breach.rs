@@ -222,7 +222,7 @@ impl BreachKind {
         }
     }
 
-    fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         self as usize
     }
 }
@@ -242,6 +242,20 @@ impl Breach {
             Breach::TrackingLeft { .. } => BreachKind::TrackingLeft,
             Breach::Malformed { .. } => BreachKind::Malformed,
         }
+    }
+
+    /// The same breach with its frame index moved on by `frames` (a stretch of flight verified
+    /// on its own, placed in the whole flight).
+    pub(crate) fn frames_later(mut self, frames: usize) -> Breach {
+        match &mut self {
+            Breach::MissingPixel { frame_index, .. }
+            | Breach::WrongColor { frame_index, .. }
+            | Breach::CrowdedPixel { frame_index, .. }
+            | Breach::StrayLight { frame_index, .. }
+            | Breach::TrackingLeft { frame_index, .. } => *frame_index += frames,
+            _ => {}
+        }
+        self
     }
 
     /// When the breach happens (its start), seconds; `-∞` for [`Breach::Malformed`].

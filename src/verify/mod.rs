@@ -139,11 +139,24 @@ impl Report {
 
     /// Adds the report on the next stretch of the same flight, verified with this one's last
     /// frame as context ([`VerifyOptions::context_frames`]); a separation breach at that very
-    /// instant would be counted in both. Keeps at most `max_reported` breaches.
+    /// instant would be counted in both. Keeps at most `max_reported` breaches of each kind, in
+    /// order of time, as [`verify`] does.
     pub fn append(&mut self, mut later: Report, max_reported: usize) {
-        let room = max_reported.saturating_sub(self.breaches.len());
+        let mut stored = [0usize; BreachKind::ALL.len()];
+        for b in &self.breaches {
+            stored[b.kind().index()] += 1;
+        }
+        // The later stretch's first frame is this one's last.
+        let offset = self.frames.saturating_sub(1);
+        for b in std::mem::take(&mut later.breaches) {
+            let n = &mut stored[b.kind().index()];
+            if *n < max_reported {
+                *n += 1;
+                self.breaches.push(b.frames_later(offset));
+            }
+        }
         self.breaches
-            .extend(std::mem::take(&mut later.breaches).into_iter().take(room));
+            .sort_by(|x, y| x.time().total_cmp(&y.time()).then(x.kind().cmp(&y.kind())));
         self.counts.merge(&later.counts);
         self.drones = self.drones.max(later.drones);
         let weight = |r: &Report| r.pixels_checked as f64;
