@@ -102,11 +102,8 @@ fn frame_transformation(c: &mut Criterion) {
         let game = scene(n, 1, 1);
         let (planner, tree) = problem(n, game, 12, 16, |t| deepest_leaves(t)[..1].to_vec());
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter_batched(
-                || planner.clone(),
-                |mut p| p.plan(&tree),
-                BatchSize::LargeInput,
-            )
+            // By reference, so dropping the planned clone is not timed.
+            b.iter_batched_ref(|| planner.clone(), |p| p.plan(&tree), BatchSize::LargeInput)
         });
     }
     group.finish();
@@ -122,11 +119,8 @@ fn new_leaf_level(c: &mut Criterion) {
         let game = scene(n, 2, 3);
         let (planner, tree) = problem(n, game, 10, 16, deepest_leaves);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter_batched(
-                || planner.clone(),
-                |mut p| p.plan(&tree),
-                BatchSize::LargeInput,
-            )
+            // By reference, so dropping the planned clone is not timed.
+            b.iter_batched_ref(|| planner.clone(), |p| p.plan(&tree), BatchSize::LargeInput)
         });
     }
     group.finish();

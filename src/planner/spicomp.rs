@@ -139,7 +139,7 @@ struct Draft {
     lost: BitSet,
     /// The frame's pixel positions, for keeping idle drones off pixels still to be served.
     pixels: Vec<Vec3>,
-    pixel_grid: SpatialHash,
+    pixel_grid: Arc<SpatialHash>,
     /// Planned subtrees off the branch to plan again once this frame is committed (a
     /// relocation changed a drone's state at their fork).
     replan: Vec<FrameId>,
@@ -151,7 +151,7 @@ struct Draft {
     continuing: BitSet,
     /// Where the frames just below this one need fresh drones (pixels no drone carries in):
     /// an idle drone waiting there, pre-positioned, stays.
-    upcoming: Upcoming,
+    upcoming: Arc<Upcoming>,
 }
 
 /// Positions of pixels coming up that need fresh drones, with their broad phase.
@@ -610,7 +610,16 @@ impl Spicomp {
             });
         }
         let path = tree.path_from_root(parent);
-        let upcoming = self.upcoming_hops(tree, frame);
+        // The same for every trial, so built once: what is coming below, and where this
+        // frame's pixels are.
+        let upcoming = Arc::new(self.upcoming_hops(tree, frame));
+        let pixel_grid = Arc::new({
+            let mut g = SpatialHash::new(self.clearance());
+            for (i, p) in node.frame.pixels().iter().enumerate() {
+                g.insert(p.position, i as u32);
+            }
+            g
+        });
         let mut last_short = Vec::new();
         let mut repeats = 0;
         let mut last_boxed = None;
@@ -629,7 +638,14 @@ impl Spicomp {
                 report.relocations,
                 report.dodges,
             );
-            match self.try_frame(tree, frame, &path, report, accept_short, &upcoming) {
+            match self.try_frame(
+                tree,
+                frame,
+                &path,
+                report,
+                accept_short,
+                (&upcoming, &pixel_grid),
+            ) {
                 Ok(draft) => {
                     report.replans += self.commit(tree, frame, &path, draft);
                     self.undo_log.clear();
@@ -686,7 +702,7 @@ impl Spicomp {
         path: &[FrameId],
         report: &mut PlanReport,
         accept_short: bool,
-        upcoming: &Upcoming,
+        (upcoming, pixel_grid): (&Arc<Upcoming>, &Arc<SpatialHash>),
     ) -> Result<Draft, TrialFailure> {
         let parent = *path.last().expect("path ends at the parent");
         let node = tree.node(frame);
@@ -699,17 +715,11 @@ impl Spicomp {
             hopper: BitSet::new(self.drones),
             lost: self.lost.clone(),
             pixels: node.frame.pixels().iter().map(|p| p.position).collect(),
-            pixel_grid: {
-                let mut g = SpatialHash::new(self.clearance());
-                for (i, p) in node.frame.pixels().iter().enumerate() {
-                    g.insert(p.position, i as u32);
-                }
-                g
-            },
+            pixel_grid: Arc::clone(pixel_grid),
             replan: Vec::new(),
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(self.drones),
-            upcoming: upcoming.clone(),
+            upcoming: Arc::clone(upcoming),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
         self.continue_relocations(tree, parent, &mut draft);
@@ -733,7 +743,7 @@ impl Spicomp {
             let freed = self.resolve_conflicts(
                 tree,
                 frame,
-                parent,
+                path,
                 &mut draft,
                 &mut excluded,
                 report,
@@ -1112,14 +1122,15 @@ impl Spicomp {
         &mut self,
         tree: &FrameTree,
         frame: FrameId,
-        parent: FrameId,
+        path: &[FrameId],
         draft: &mut Draft,
         excluded: &mut FxHashSet<(usize, u32)>,
         report: &mut PlanReport,
         accept_short: bool,
     ) -> Result<usize, TrialFailure> {
         const ROUNDS: usize = 8;
-        let parent_plan = self.plan.get(parent).expect("parent planned").clone();
+        let parent = *path.last().expect("path ends at the parent");
+        let mut parent_plan = self.plan.get(parent).expect("parent planned").clone();
         let mut freed = 0;
         for _ in 0..ROUNDS {
             let conflicts = self.draft_conflicts(&parent_plan, draft);
@@ -1191,6 +1202,13 @@ impl Spicomp {
                     draft.release(o, &parent_plan.positions);
                     excluded.insert((pixel, other));
                     freed += 1;
+                } else if !draft.lost.get(flexible as usize)
+                    && self.push_back_boxed(tree, frame, path, draft, flexible)
+                {
+                    // Sent back to parking steps earlier, so it is gone before the sprite
+                    // comes; that rewrote the parent's plan too.
+                    parent_plan = self.plan.get(parent).expect("parent planned").clone();
+                    report.dodges += 1;
                 } else {
                     return Err(TrialFailure::Boxed {
                         drone: flexible,
@@ -1878,6 +1896,31 @@ impl Spicomp {
     /// The first tick at or after `t`, counting whole steps from the tick `origin`.
     fn next_tick(&self, origin: f64, t: f64) -> f64 {
         origin + ((t - origin) / self.step - 1e-9).ceil() * self.step
+    }
+
+    /// An idle drone boxed in where a sprite is coming, unable to step aside within the step:
+    /// sends it back to parking from its earliest free state, earlier on the branch, if that is
+    /// safe. Held in place, it would fail this frame on every tick for good.
+    fn push_back_boxed(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        draft: &mut Draft,
+        drone: u32,
+    ) -> bool {
+        let earliest = self.earliest_free(tree, frame, path);
+        let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
+        self.push_back(
+            tree,
+            frame,
+            path,
+            &times,
+            draft,
+            &earliest,
+            drone,
+            path.len(),
+        )
     }
 
     /// Sends idle drone `u`, standing in the way of a relocation in the step into path frame
