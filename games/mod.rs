@@ -31,7 +31,7 @@ pub fn by_name(name: &str) -> Option<Arc<dyn Game>> {
 /// as `swarmcade tree` uses) and `gun` (a canvas whose parking holds the swarm). Other games
 /// have one scene.
 pub fn sized_for(name: &str, drones: usize) -> Option<Arc<dyn Game>> {
-    let safe = 1.5;
+    let safe = swarmcade::motion::Limits::default().safe_distance;
     match name {
         "shapes" => Some(Arc::new(shapes::Shapes::for_pixels(drones * 2 / 3, 2, 3))),
         "gun" => Some(Arc::new(gun::Gun::for_drones(

@@ -995,13 +995,13 @@ impl Spicomp {
             return 0;
         }
         let parent_plan = self.plan.get(parent).expect("parent planned");
-        let parent_positions = parent_plan.positions.clone();
+        let parent_positions = &parent_plan.positions;
         let reach = self.limits.reach(self.step) * self.params.reach_margin;
         let radius = reach * LOOKAHEAD_TICKS as f32;
         let clearance = self.clearance();
-        let targets = draft.upcoming.positions.clone();
+        let upcoming = Arc::clone(&draft.upcoming);
         let mut steered = 0;
-        for q in targets {
+        for &q in &upcoming.positions {
             let mut waiting = false;
             draft.grid.for_each_near(q, 0.05, |u| {
                 waiting |= draft.plan.positions[u as usize].distance(q) < 0.05;
@@ -1013,7 +1013,7 @@ impl Spicomp {
             draft.grid.for_each_near(q, radius, |u| {
                 let i = u as usize;
                 let d = parent_positions[i].distance(q);
-                if d < radius && draft.is_free(i, &parent_positions) {
+                if d < radius && draft.is_free(i, parent_positions) {
                     candidates.push((u, d));
                 }
             });
@@ -1032,10 +1032,10 @@ impl Spicomp {
                 };
                 let safe = !draft.blocks_open_pixel(mv.to, clearance)
                     && self
-                        .first_conflict(&parent_positions, &draft.plan, &draft.grid, u, &mv)
+                        .first_conflict(parent_positions, &draft.plan, &draft.grid, u, &mv)
                         .is_none();
                 if safe {
-                    draft.move_to(i, mv.to, mv.delay, &parent_positions);
+                    draft.move_to(i, mv.to, mv.delay, parent_positions);
                     draft.own.set(i, true);
                     steered += 1;
                     break;

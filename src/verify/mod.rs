@@ -131,6 +131,11 @@ pub struct Report {
     pub limits: Limits,
 }
 
+/// Orders breaches by when they happen, then by kind: the order reports list them in.
+fn sort_by_time(breaches: &mut [Breach]) {
+    breaches.sort_by(|x, y| x.time().total_cmp(&y.time()).then(x.kind().cmp(&y.kind())));
+}
+
 impl Report {
     /// Whether no breach was found.
     pub fn is_clean(&self) -> bool {
@@ -155,8 +160,7 @@ impl Report {
                 self.breaches.push(b.frames_later(offset));
             }
         }
-        self.breaches
-            .sort_by(|x, y| x.time().total_cmp(&y.time()).then(x.kind().cmp(&y.kind())));
+        sort_by_time(&mut self.breaches);
         self.counts.merge(&later.counts);
         self.drones = self.drones.max(later.drones);
         let weight = |r: &Report| r.pixels_checked as f64;
@@ -520,7 +524,7 @@ pub fn verify(show: &Show, options: &VerifyOptions) -> Report {
 
     let (start_time, end_time) = time_span(show, &paths);
     let mut breaches = sink.breaches;
-    breaches.sort_by(|x, y| x.time().total_cmp(&y.time()).then(x.kind().cmp(&y.kind())));
+    sort_by_time(&mut breaches);
     Report {
         breaches,
         counts: sink.counts,
