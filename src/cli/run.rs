@@ -120,15 +120,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 .join(" ")
         );
     }
+    for failure in stats.shortfall_per_failure() {
+        println!("{}", describe_shortfall(&failure));
+    }
     if !stats.short_frames.is_empty() {
-        let list: Vec<String> = stats
-            .short_frames
-            .iter()
-            .map(|(t, n)| format!("{t}:{n}"))
-            .collect();
         println!(
-            "frames short of pixels after failures (tick:missing): {}",
-            list.join(" ")
+            "frames short of pixels (ticks:missing): {}",
+            short_frame_ranges(&stats.short_frames)
         );
     }
     // Missing pixels at the reported short frames are expected; anything else is a breach.
@@ -150,4 +148,40 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+/// One line on what a failure cost the picture.
+fn describe_shortfall(f: &swarmcade::controller::FailureShortfall) -> String {
+    match f.last_short {
+        None => format!(
+            "failure at tick {} ({} drones): no frame short of pixels",
+            f.tick, f.lost
+        ),
+        Some(last) => format!(
+            "failure at tick {} ({} drones): {} frames short of pixels, at most {} missing; the last at tick {last}",
+            f.tick, f.lost, f.short_ticks, f.most_missing
+        ),
+    }
+}
+
+/// Short frames as runs of consecutive ticks missing the same number of pixels:
+/// `101-105:3 106:2`.
+fn short_frame_ranges(short: &[(u64, usize)]) -> String {
+    let mut runs: Vec<(u64, u64, usize)> = Vec::new();
+    for &(tick, missing) in short {
+        match runs.last_mut() {
+            Some((_, end, n)) if *end + 1 == tick && *n == missing => *end = tick,
+            _ => runs.push((tick, tick, missing)),
+        }
+    }
+    runs.iter()
+        .map(|&(a, b, n)| {
+            if a == b {
+                format!("{a}:{n}")
+            } else {
+                format!("{a}-{b}:{n}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }

@@ -358,14 +358,66 @@ pub struct EngineStats {
     pub degraded_spells: u32,
 }
 
+/// What one drone failure cost the picture: the frames flown short of pixels from its tick
+/// until the next failure (or the end).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FailureShortfall {
+    /// Tick of the failure.
+    pub tick: u64,
+    /// Drones lost then.
+    pub lost: usize,
+    /// Frames flown short of pixels after it.
+    pub short_ticks: usize,
+    /// Most pixels missing from one of those frames.
+    pub most_missing: usize,
+    /// Tick of the last of those frames (`None`: none was short).
+    pub last_short: Option<u64>,
+}
+
+impl EngineStats {
+    /// The short frames each failure caused: those after its tick and before the next
+    /// failure's. Frames let go short after holding too long are counted with the failure
+    /// before them, if any.
+    pub fn shortfall_per_failure(&self) -> Vec<FailureShortfall> {
+        let mut ticks: Vec<u64> = self.failures.iter().map(|(t, _)| *t).collect();
+        ticks.dedup();
+        ticks
+            .iter()
+            .enumerate()
+            .map(|(k, &tick)| {
+                let until = ticks.get(k + 1).copied().unwrap_or(u64::MAX);
+                let short: Vec<(u64, usize)> = self
+                    .short_frames
+                    .iter()
+                    .copied()
+                    .filter(|&(t, _)| t > tick && t <= until)
+                    .collect();
+                FailureShortfall {
+                    tick,
+                    lost: self
+                        .failures
+                        .iter()
+                        .filter(|(t, _)| *t == tick)
+                        .map(|(_, d)| d.len())
+                        .sum(),
+                    short_ticks: short.len(),
+                    most_missing: short.iter().map(|&(_, n)| n).max().unwrap_or(0),
+                    last_short: short.last().map(|&(t, _)| t),
+                }
+            })
+            .collect()
+    }
+}
+
 struct Pending {
     label: String,
     at: f64,
 }
 
 /// How far ahead of a held formation the first frame the planner could not reach is kept at
-/// most: time enough to bring a hidden drone from parking to almost any pixel.
-const HOLD_LEAD_TICKS: u32 = 30;
+/// most: time enough (5 s, 40 m at 8 m/s) to bring a hidden drone from parking to almost any
+/// pixel, even after losses have thinned the swarm (30 ticks left a 300-drone loss holding).
+const HOLD_LEAD_TICKS: u32 = 50;
 
 /// Held copies inserted when the buffer first runs dry (short stalls stay short; the lead
 /// grows towards [`HOLD_LEAD_TICKS`] while the planner keeps failing).
@@ -681,9 +733,11 @@ impl Engine {
     }
 
     /// Loses `count` drones now (chosen at random with the engine's seed, lit or dark). A lost
-    /// drone holds where it is, dark, and the others keep clear of it from then on; the pixels
-    /// it carried are taken over as soon as another drone can reach them (until then the frames
-    /// go short, see [`EngineStats::short_frames`]). Returns the drones lost.
+    /// drone goes dark; one in the display plane backs straight out towards the audience, clear
+    /// of every pixel, and holds there, one elsewhere holds where it is; the others keep clear
+    /// of it from then on. The pixels it carried or stood on are taken over as soon as another
+    /// drone can reach them (until then the frames go short, see
+    /// [`EngineStats::shortfall_per_failure`]). Returns the drones lost.
     pub fn fail_drones(&mut self, count: usize) -> Vec<u32> {
         let tick = self.current_tick();
         let mut working: Vec<u32> = (0..self.planner.drone_count() as u32)

@@ -102,6 +102,11 @@ const TRIAL_QUERIES_PER_DRONE: usize = 4;
 /// Most planned subtrees one call may send back for planning again.
 const MAX_REPLANS_PER_CALL: u32 = 512;
 
+/// Working drones per pixel under which, after losses, a frame may go short for good: with
+/// so few spares a complete frame is rarely found in time (at γ = 1.05 almost no gameplay
+/// plans, docs/experiments.md), so the show degrades instead of holding.
+const DEGRADED_BELOW_RATIO: f32 = 1.25;
+
 /// Trials in a row short of exactly the same pixels after which a frame is given up early.
 const FUTILE_TRIALS: u32 = 4;
 
@@ -135,7 +140,8 @@ struct Draft {
     tracked: BitSet,
     /// Drones given a hopping pixel by the forward search in this trial.
     hopper: BitSet,
-    /// Drones lost mid-show: they hold where they are and take no pixel.
+    /// Drones lost mid-show: they take no pixel, and hold where they are or back out of the
+    /// display (see [`Spicomp::lost_exit_step`]).
     lost: BitSet,
     /// The frame's pixel positions, for keeping idle drones off pixels still to be served.
     pixels: Vec<Vec3>,
@@ -146,8 +152,9 @@ struct Draft {
     /// Sprite pixels let go because a lost drone boxes in the drone in their way: shown
     /// short for this frame (reported) rather than the show holding.
     short_by_loss: FxHashSet<usize>,
-    /// Drones flying on along a relocation planned in another branch (given up first when
-    /// they conflict with anything).
+    /// Drones whose move this step gives way to anything it conflicts with (they stop
+    /// instead): those flying on along a relocation planned in another branch, and lost drones
+    /// backing out of the display.
     continuing: BitSet,
     /// Where the frames just below this one need fresh drones (pixels no drone carries in):
     /// an idle drone waiting there, pre-positioned, stays.
@@ -329,9 +336,9 @@ impl Spicomp {
         self.aux.insert(frame, aux);
     }
 
-    /// Takes drones out of the show from the root frame on: each holds where it is at the
-    /// root's time, dark, and every frame planned with it moving or lit is planned again without
-    /// it. Until tick `short_until` frames may be planned short of pixels (the pixels a lost
+    /// Takes drones out of the show from the root frame on: each goes dark at the root's time
+    /// and backs out of the display (if it is in it) or holds where it is; every
+    /// frame planned with it lit, or where it should move, is planned again without it. Until tick `short_until` frames may be planned short of pixels (the pixels a lost
     /// drone carried, until another drone can reach them); later frames must be complete.
     pub fn lose_drones(&mut self, tree: &FrameTree, drones: &[u32], short_until: u64) {
         for &d in drones {
@@ -361,6 +368,17 @@ impl Spicomp {
             .filter(|&&d| (d as usize) < self.drones)
             .map(|&d| (d, root_plan.positions[d as usize]))
             .collect();
+        // A lost drone backing out of the display moves on every branch: plan them all again.
+        let backs_out = held.iter().any(|&(d, _)| {
+            self.lost_exit_step(&root_plan.positions, d as usize)
+                .is_some()
+        });
+        if backs_out {
+            for f in tree.live_children(root).collect::<Vec<_>>() {
+                self.unplan_subtree(tree, f);
+            }
+            return;
+        }
         // Re-plan from the first frame on each branch where a lost drone was not simply holding.
         let mut stack: Vec<FrameId> = tree.live_children(root).collect();
         while let Some(f) = stack.pop() {
@@ -623,7 +641,12 @@ impl Spicomp {
         let mut last_short = Vec::new();
         let mut repeats = 0;
         let mut last_boxed = None;
-        let may_be_short = self.short_until.is_some_and(|t| node.tick <= t);
+        // Once losses have left too few spare drones to plan complete frames, the show goes
+        // on degraded rather than holding for good.
+        let lost = self.lost.count_ones();
+        let working = (self.drones - lost) as f32;
+        let may_be_short = self.short_until.is_some_and(|t| node.tick <= t)
+            || (lost > 0 && working < DEGRADED_BELOW_RATIO * node.frame.len() as f32);
         for trial in 1..=self.params.trial_max {
             // After a drone loss, a frame may go short rather than hold the show (second try on).
             let accept_short = may_be_short && trial >= 2;
@@ -722,6 +745,7 @@ impl Spicomp {
             upcoming: Arc::clone(upcoming),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
+        self.back_out_lost(&parent_plan.positions, &mut draft);
         self.continue_relocations(tree, parent, &mut draft);
         self.retreat_idle(parent, &mut draft, true);
         // Pixels a lost drone hovers on cannot be shown by any other drone: they go short (and
@@ -829,6 +853,52 @@ impl Spicomp {
         }
     }
 
+    /// Where lost drone `d`, at `positions[d]` now, is one step later on its way out of the
+    /// display, or `None` if it holds where it is. A drone lost in the display plane backs
+    /// straight out towards the audience, one transit gap, where no working drone ever flies
+    /// (hidden drones wait and travel behind the display): there it blocks no pixel, and it
+    /// holds there, dark. It moves away from every drone in or behind the display, so only a
+    /// drone flying at it can conflict, and then the lost drone waits. A drone lost anywhere
+    /// else holds where it is (it blocks no pixel there), as does one whose place in front is
+    /// within the clearance of a lost drone already there.
+    fn lost_exit_step(&self, positions: &[Vec3], d: usize) -> Option<Vec3> {
+        let transit = self.params.transit?;
+        let normal = transit.normal.normalize_or_zero();
+        let front = transit.offset.max(self.clearance());
+        let at = positions[d];
+        let depth = at.dot(normal);
+        let on_the_way = depth < -0.01 && depth > 1e-4 - front;
+        if !on_the_way {
+            let in_display = depth.abs() <= 0.01;
+            let lateral = |p: Vec3| p - normal * p.dot(normal);
+            let place_taken = (0..self.drones).any(|l| {
+                l != d
+                    && self.lost.get(l)
+                    && positions[l].dot(normal) < -0.01
+                    && lateral(positions[l]).distance(lateral(at)) < self.clearance()
+            });
+            if !in_display || place_taken {
+                return None;
+            }
+        }
+        let reach = self.limits.reach(self.step) * self.params.reach_margin;
+        Some(at - normal * (depth + front).min(reach))
+    }
+
+    /// Lost drones on their way out of the display fly one step on (giving way in conflicts).
+    fn back_out_lost(&self, parent_positions: &[Vec3], draft: &mut Draft) {
+        for d in 0..self.drones {
+            if !draft.lost.get(d) {
+                continue;
+            }
+            if let Some(to) = self.lost_exit_step(parent_positions, d) {
+                draft.move_to(d, to, 0.0, parent_positions);
+                draft.own.set(d, true);
+                draft.continuing.set(d, true);
+            }
+        }
+    }
+
     /// Whether drone `d` is lost, or stands near a lost drone (which may be what boxes it in).
     fn boxed_by_lost(&self, parent_plan: &FramePlan, draft: &Draft, d: u32) -> bool {
         if draft.lost.get(d as usize) {
@@ -841,8 +911,8 @@ impl Spicomp {
             .any(|l| parent_plan.positions[l].distance(at) < near)
     }
 
-    /// Pixels of the draft's frame within the clearance of a lost drone (which holds where it
-    /// was lost).
+    /// Pixels of the draft's frame within the clearance of a lost drone where it is at the
+    /// frame.
     fn blocked_by_lost(&self, draft: &Draft) -> FxHashSet<usize> {
         let clearance = self.clearance();
         let mut blocked = FxHashSet::default();
@@ -1142,7 +1212,8 @@ impl Spicomp {
                 if handled.contains(&a) || handled.contains(&b) {
                     continue;
                 }
-                // A drone flying on along another branch's relocation simply stops instead.
+                // A drone flying on along another branch's relocation, or a lost drone backing
+                // out, simply stops instead.
                 if let Some(c) = [a, b]
                     .into_iter()
                     .find(|&c| draft.continuing.get(c as usize))

@@ -4,8 +4,11 @@
 use glam::Vec2;
 use std::sync::Arc;
 use swarmcade::controller::{Driver, Engine, EngineConfig, InputScript, run_headless};
-use swarmcade::game::{Decision, Entity, Game, KeyBinding, Motion, Sprite, Tag, World};
+use swarmcade::game::{
+    CanvasConfig, Decision, Entity, Game, KeyBinding, Motion, Sprite, Tag, World,
+};
 use swarmcade::model::Rgb;
+use swarmcade::motion::Limits;
 
 /// A tiny game: a 2×2 block that slides right while "go" is held (one decision every 2 ticks).
 struct Slider;
@@ -155,8 +158,11 @@ fn the_same_seed_gives_the_same_show() {
     assert_eq!(a.finished_show().0, b.finished_show().0);
 }
 
+/// A drone lost in the display plane backs straight out towards the audience (−y) by the
+/// transit gap and holds there; one lost anywhere else holds where it is. Either way it is
+/// dark from the loss on, and keeps its place across the display (x, z).
 #[test]
-fn lost_drones_hold_still_and_the_show_stays_safe() {
+fn lost_drones_back_out_of_the_display_or_hold_and_the_show_stays_safe() {
     let mut e = engine(4);
     for _ in 0..10 {
         e.tick();
@@ -168,13 +174,28 @@ fn lost_drones_hold_still_and_the_show_stays_safe() {
         e.tick();
     }
     let (show, _) = e.finished_show();
+    let gap = CanvasConfig::for_limits(&Limits::default()).transit_gap;
+    let mut backed_out = 0;
     for &d in &lost {
         let track = &show.drones[d as usize];
         let here = track.path.position_at(at);
         let later = track.path.position_at(at + 3.9);
-        assert!(here.distance(later) < 1e-4, "d{d} holds where it was lost");
+        assert!(
+            (here.x - later.x).abs() < 1e-4 && (here.z - later.z).abs() < 1e-4,
+            "d{d} keeps its place across the display: {here} -> {later}"
+        );
+        if here.y.abs() < 0.011 {
+            assert!(
+                (later.y + gap).abs() < 1e-3,
+                "d{d} backs out of the display to y = -{gap}: {here} -> {later}"
+            );
+            backed_out += 1;
+        } else {
+            assert!(here.distance(later) < 1e-4, "d{d} holds where it was lost");
+        }
         assert!(track.color_at(at + 0.5).is_dark(), "d{d} is dark once lost");
     }
+    assert!(backed_out > 0, "some lost drone was in the display plane");
     let report = e.verify_flight();
     let unexpected = e.unexpected_breaches(&report);
     assert!(

@@ -336,6 +336,41 @@ fn steps_with_pixels_short_after_a_loss_are_flown_not_refused() {
     assert_only_reported_breaches(&engine);
 }
 
+/// With hidden drones to spare, the pixels lost drones carried, and those they stood on, are
+/// shown again within a few ticks: a lost drone backs out of the display instead of hovering
+/// on its pixels for the rest of the show (which kept five pixels short for 700 ticks in the
+/// reliability issue's run).
+#[test]
+fn after_a_loss_frames_are_short_for_a_few_ticks_only() {
+    use swarmcade::controller::{Driver, run_headless};
+    let game = game("invaders");
+    let mut config = EngineConfig {
+        drones: game.default_drones(),
+        seed: 0,
+        ..EngineConfig::default()
+    };
+    config.planner.work_budget = Some(60_000);
+    let mut engine = Engine::new(game, config).expect("the game starts");
+    let mut driver = Driver::Autoplay(4);
+    run_headless(&mut engine, &mut driver, 100, |_, _| {});
+    engine.fail_drones(5);
+    run_headless(&mut engine, &mut driver, 100, |_, _| {});
+    engine.fail_drones(20);
+    run_headless(&mut engine, &mut driver, 100, |_, _| {});
+    let shortfall = engine.stats().shortfall_per_failure();
+    assert_eq!(shortfall.len(), 2);
+    for failure in &shortfall {
+        assert!(
+            failure.short_ticks <= 20,
+            "{} frames short after the failure at tick {} ({:?})",
+            failure.short_ticks,
+            failure.tick,
+            engine.stats().short_frames
+        );
+    }
+    assert_only_reported_breaches(&engine);
+}
+
 /// A flight that is not kept is verified in stretches and let go (flat memory over a long
 /// show), and the verdict on it is the one on the whole flight kept: the same breaches (here
 /// the short frames after a loss, in the first stretch), the same closest pair.
