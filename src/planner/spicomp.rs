@@ -1397,10 +1397,13 @@ impl Spicomp {
             normal,
         ];
         let mut blocker = None;
-        // A drone holding a hopping pixel lit may cut the hold short (the pixel then shows for
-        // less of its tick) when a sprite needs the room.
-        // (never to nothing: the pixel must still be lit at its frame's time).
-        for delay in [hold, hold / 2.0, hold / 4.0] {
+        // A drone holding a pixel lit may cut the hold short (the pixel then shows for less of
+        // its tick) when a sprite needs the room — down to a sixteenth: a drone lit up to the
+        // step before, with a tracked sprite coming at it, may need nearly a whole step's reach
+        // (at a quarter, the 2,000-drone shapes soak held from tick 674 on; at a sixteenth it
+        // plays on).
+        // Never to nothing: the pixel must still be lit at its frame's time.
+        for delay in [hold, hold / 2.0, hold / 4.0, hold / 16.0] {
             let reach = self.limits.reach(self.step - delay) * self.params.reach_margin;
             for scale in [0.95, 0.5] {
                 for dir in directions {
