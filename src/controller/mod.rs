@@ -1161,12 +1161,14 @@ impl Engine {
                         );
                         self.check_tracking_speed(parent_frame, &frame, &matched, reach)?;
                     }
-                    let tracking = SkyCanvas::tracking(
+                    let mut tracking = SkyCanvas::tracking(
                         (parent_frame, &keys),
                         (&frame, &child_keys),
                         reach,
                         reach,
                     );
+                    self.canvas
+                        .separate_passes(parent_frame, &frame, &mut tracking);
                     self.stats.max_pixels = self.stats.max_pixels.max(frame.len());
                     let child = self
                         .tree

@@ -1,6 +1,6 @@
 use super::world::{Motion, World};
 use crate::model::{Frame, FrameError, Pixel, TrackedPixel};
-use crate::motion::{Limits, SpatialHash};
+use crate::motion::{Limits, SpatialHash, closest_approach};
 use glam::{Vec2, Vec3};
 use rustc_hash::{FxHashMap, FxHashSet};
 
@@ -240,6 +240,62 @@ impl SkyCanvas {
         }
         tracked
     }
+
+    /// Drops the tracking of one pixel of each pair whose straight-line motions pass closer
+    /// than the distance under which the rasteriser hides pixels (a little over the safe
+    /// distance): two sprites moving past each other can come closer between frames than at
+    /// either, and their drones could not both follow. The pixel of the lower layer (drawn
+    /// later, the higher index) then needs a fresh drone instead, so the planner meets no pair
+    /// of drones fixed on colliding lines (a 2,000-drone shapes soak held for good on one).
+    pub(crate) fn separate_passes(
+        &self,
+        parent: &Frame,
+        child: &Frame,
+        tracked: &mut Vec<TrackedPixel>,
+    ) {
+        let gap = self.safe_distance * 1.03;
+        let motion = |w: &TrackedPixel| {
+            let from = parent.pixels()[w.start as usize].position;
+            (from, child.pixels()[w.end as usize].position - from)
+        };
+        let longest = tracked
+            .iter()
+            .map(|w| motion(w).1.length())
+            .fold(0.0f32, f32::max);
+        let mut grid = SpatialHash::new(gap + 2.0 * longest);
+        for (k, w) in tracked.iter().enumerate() {
+            grid.insert(motion(w).0, k as u32);
+        }
+        let mut dropped: FxHashSet<usize> = FxHashSet::default();
+        let mut order: Vec<usize> = (0..tracked.len()).collect();
+        order.sort_by_key(|&k| tracked[k].end);
+        for &k in &order {
+            if dropped.contains(&k) {
+                continue;
+            }
+            let (a0, va) = motion(&tracked[k]);
+            grid.for_each_near(a0, gap + 2.0 * longest, |m| {
+                let m = m as usize;
+                if m == k || dropped.contains(&m) || tracked[m].end < tracked[k].end {
+                    return;
+                }
+                let (b0, vb) = motion(&tracked[m]);
+                if (va - vb).length_squared() < 1e-10 {
+                    return; // moving rigidly together: the distance stays as in the frames
+                }
+                if closest_approach(a0, va, b0, vb, 1.0).1 < gap {
+                    dropped.insert(m);
+                }
+            });
+        }
+        if !dropped.is_empty() {
+            let mut k = 0;
+            tracked.retain(|_| {
+                k += 1;
+                !dropped.contains(&(k - 1))
+            });
+        }
+    }
 }
 
 #[cfg(test)]
@@ -321,5 +377,32 @@ mod tests {
         let tracked =
             SkyCanvas::tracking((&parent.0, &parent.1), (&child.0, &child.1), reach, reach);
         assert!(tracked.is_empty(), "{tracked:?}");
+    }
+
+    #[test]
+    fn pixels_passing_too_close_between_frames_are_not_both_tracked() {
+        let canvas = canvas();
+        let px = |x: f32, z: f32| Pixel::new(Vec3::new(x, 0.0, z), Rgb::WHITE);
+        // Pixels 0 and 1 cross (2.24 m apart in both frames, 1 m halfway); pixels 2 and 3,
+        // far off, move together.
+        let parent = Frame::new(
+            vec![px(0.0, 0.0), px(1.0, 2.0), px(20.0, 0.0), px(22.0, 0.0)],
+            1.5,
+        )
+        .unwrap();
+        let child = Frame::new(
+            vec![px(0.0, 2.0), px(1.0, 0.0), px(20.0, 0.5), px(22.0, 0.5)],
+            1.5,
+        )
+        .unwrap();
+        let mut tracked: Vec<TrackedPixel> =
+            (0..4).map(|k| TrackedPixel { start: k, end: k }).collect();
+        canvas.separate_passes(&parent, &child, &mut tracked);
+        let ends: Vec<u32> = tracked.iter().map(|w| w.end).collect();
+        assert_eq!(
+            ends,
+            vec![0, 2, 3],
+            "the lower layer's crossing pixel hops instead"
+        );
     }
 }
