@@ -854,13 +854,14 @@ impl Spicomp {
     }
 
     /// Where lost drone `d`, at `positions[d]` now, is one step later on its way out of the
-    /// display, or `None` if it holds where it is. A drone lost in the display plane backs
-    /// straight out towards the audience, one transit gap, where no working drone ever flies
-    /// (hidden drones wait and travel behind the display): there it blocks no pixel, and it
-    /// holds there, dark. It moves away from every drone in or behind the display, so only a
-    /// drone flying at it can conflict, and then the lost drone waits. A drone lost anywhere
-    /// else holds where it is (it blocks no pixel there), as does one whose place in front is
-    /// within the clearance of a lost drone already there.
+    /// display, or `None` if it holds where it is. A drone lost in the display plane, or
+    /// behind it within the clearance (on its way in), backs straight out towards the
+    /// audience to one transit gap in front, where no working drone ever flies (hidden drones
+    /// wait and travel behind the display): there it blocks no pixel, and it holds there,
+    /// dark. From the display plane it moves away from every drone in or behind it, so only a
+    /// drone flying at it can conflict; whatever it conflicts with, the lost drone waits. A
+    /// drone lost farther back holds where it is (it blocks no pixel there), as does one whose
+    /// place in front is within the clearance of a lost drone already there.
     fn lost_exit_step(&self, positions: &[Vec3], d: usize) -> Option<Vec3> {
         let transit = self.params.transit?;
         let normal = transit.normal.normalize_or_zero();
@@ -869,7 +870,7 @@ impl Spicomp {
         let depth = at.dot(normal);
         let on_the_way = depth < -0.01 && depth > 1e-4 - front;
         if !on_the_way {
-            let in_display = depth.abs() <= 0.01;
+            let blocks_display = depth > -0.01 && depth < self.clearance();
             let lateral = |p: Vec3| p - normal * p.dot(normal);
             let place_taken = (0..self.drones).any(|l| {
                 l != d
@@ -877,7 +878,7 @@ impl Spicomp {
                     && positions[l].dot(normal) < -0.01
                     && lateral(positions[l]).distance(lateral(at)) < self.clearance()
             });
-            if !in_display || place_taken {
+            if !blocks_display || place_taken {
                 return None;
             }
         }
@@ -904,10 +905,15 @@ impl Spicomp {
         if draft.lost.get(d as usize) {
             return true;
         }
+        // Lost drones in front of the display box no one in: nothing dodges forwards.
         let near = 2.0 * self.clearance() + self.limits.reach(self.step);
         let at = parent_plan.positions[d as usize];
+        let normal = self
+            .params
+            .transit
+            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero());
         (0..self.drones)
-            .filter(|&l| draft.lost.get(l))
+            .filter(|&l| draft.lost.get(l) && parent_plan.positions[l].dot(normal) > -0.01)
             .any(|l| parent_plan.positions[l].distance(at) < near)
     }
 
