@@ -63,7 +63,8 @@ pub struct EngineArgs {
     #[arg(long, conflicts_with = "budget_ms")]
     pub trial_budget: Option<u32>,
     /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
-    /// serve so the game goes on (degraded, safe). Off by default: the swarm holds instead.
+    /// serve so the game goes on (degraded, reported, safe). Default: 5 for `play`; the
+    /// headless commands hold as long as it takes (every flown frame complete).
     #[arg(long)]
     pub degrade_after: Option<u32>,
 }

@@ -120,6 +120,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 .join(" ")
         );
     }
+    if stats.degraded_spells > 0 {
+        println!(
+            "held too long {} times: {} frames let go short of pixels the planner could not serve",
+            stats.degraded_spells,
+            stats.degraded_frames.len()
+        );
+    }
     for failure in stats.shortfall_per_failure() {
         println!("{}", describe_shortfall(&failure));
     }

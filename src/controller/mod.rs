@@ -356,6 +356,9 @@ pub struct EngineStats {
     pub short_frames: Vec<(u64, usize)>,
     /// Times the controller, having held too long, let frames go short to keep the game going.
     pub degraded_spells: u32,
+    /// Ticks of the short frames (also in `short_frames`) let go short after holding too long,
+    /// not after a failure.
+    pub degraded_frames: Vec<u64>,
 }
 
 /// What one drone failure cost the picture: the frames flown short of pixels from its tick
@@ -376,8 +379,7 @@ pub struct FailureShortfall {
 
 impl EngineStats {
     /// The short frames each failure caused: those after its tick and before the next
-    /// failure's. Frames let go short after holding too long are counted with the failure
-    /// before them, if any.
+    /// failure's, except frames let go short after holding too long (`degraded_frames`).
     pub fn shortfall_per_failure(&self) -> Vec<FailureShortfall> {
         let mut ticks: Vec<u64> = self.failures.iter().map(|(t, _)| *t).collect();
         ticks.dedup();
@@ -390,7 +392,7 @@ impl EngineStats {
                     .short_frames
                     .iter()
                     .copied()
-                    .filter(|&(t, _)| t > tick && t <= until)
+                    .filter(|&(t, _)| t > tick && t <= until && !self.degraded_frames.contains(&t))
                     .collect();
                 FailureShortfall {
                     tick,
@@ -444,6 +446,8 @@ pub struct Engine {
     forced_failures: u32,
     /// Ticks held in a row because the buffer ran dry.
     held_in_a_row: u32,
+    /// Frames up to this tick may go short: the controller held too long.
+    degraded_until: Option<u64>,
     /// Held copies of a frame inserted while the buffer was dry.
     held_copies: rustc_hash::FxHashSet<FrameId>,
     /// Why the opening frames could not all be planned, if they could not.
@@ -542,6 +546,7 @@ impl Engine {
             stats: EngineStats::default(),
             forced_failures: 0,
             held_in_a_row: 0,
+            degraded_until: None,
             held_copies: Default::default(),
             opening_error: None,
             config,
@@ -753,7 +758,7 @@ impl Engine {
             lost.push(working.swap_remove(i));
         }
         lost.sort_unstable();
-        let grace = tick + self.config.buffer_depth as u64 + 10;
+        let grace = tick + self.failure_grace();
         self.planner.lose_drones(&self.tree, &lost, grace);
         for &d in &lost {
             self.recorder.mark_lost(d);
@@ -914,10 +919,41 @@ impl Engine {
             .degrade_after_held
             .is_some_and(|limit| self.held_in_a_row >= limit)
         {
-            let until = self.current_tick() + self.config.buffer_depth as u64;
+            // Up to the end of the buffer, which held copies may have pushed out past
+            // `buffer_depth` ticks: the frame the planner is stuck on lies there.
+            let until = self
+                .tree
+                .leaves()
+                .into_iter()
+                .map(|f| self.tree.node(f).tick)
+                .max()
+                .unwrap_or(0)
+                .max(self.current_tick() + self.config.buffer_depth as u64);
             self.planner.allow_short_until(until);
+            self.degraded_until = Some(self.degraded_until.map_or(until, |u| u.max(until)));
             self.stats.degraded_spells += 1;
             self.held_in_a_row = 0;
+        }
+    }
+
+    /// Ticks after a failure in which frames may be planned short of the pixels its drones
+    /// carried.
+    fn failure_grace(&self) -> u64 {
+        self.config.buffer_depth as u64 + 10
+    }
+
+    /// Records a frame flown short of `missing` pixels, and whether it was let go short after
+    /// holding too long rather than after a failure.
+    fn note_short_frame(&mut self, tick: u64, missing: usize) {
+        self.stats.short_frames.push((tick, missing));
+        let grace = self.failure_grace();
+        let after_failure = self
+            .stats
+            .failures
+            .iter()
+            .any(|&(t, _)| tick > t && tick <= t + grace);
+        if self.degraded_until.is_some_and(|u| tick <= u) && !after_failure {
+            self.stats.degraded_frames.push(tick);
         }
     }
 
@@ -1003,15 +1039,15 @@ impl Engine {
 
     /// Executes the step from the root to `next` and makes `next` the root.
     fn fly(&mut self, root: FrameId, next: FrameId) {
-        let root_node = self.tree.node(root);
-        let next_node = self.tree.node(next);
         let missing = self
             .planner
             .frame_plan(next)
             .map_or(0, |p| p.unassigned_pixels().count());
         if missing > 0 {
-            self.stats.short_frames.push((next_node.tick, missing));
+            self.note_short_frame(self.tree.node(next).tick, missing);
         }
+        let root_node = self.tree.node(root);
+        let next_node = self.tree.node(next);
         self.recorder.record_step(
             (
                 &root_node.frame,
@@ -1060,7 +1096,7 @@ impl Engine {
         let missing = held.unassigned_pixels().count();
         if missing > 0 {
             let tick = self.tree.node(first).tick;
-            self.stats.short_frames.push((tick, missing));
+            self.note_short_frame(tick, missing);
         }
         self.planner.set_frame_plan(first, held);
         let frame: Frame = self.tree.node(root).frame.clone();

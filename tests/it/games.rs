@@ -371,6 +371,44 @@ fn after_a_loss_frames_are_short_for_a_few_ticks_only() {
     assert_only_reported_breaches(&engine);
 }
 
+/// Held too long, the controller lets the frames up to the end of the buffer go short — out to
+/// the frame the planner is stuck on, which held copies push well past the buffer depth (the
+/// allowance used to stop short of it, so a show held for good despite `--degrade-after`).
+/// Those frames are reported apart from failures' and are the only breaches.
+#[test]
+fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
+    use swarmcade::controller::{Driver, run_headless};
+    let game = game("invaders");
+    let mut config = EngineConfig {
+        drones: game.default_drones(),
+        seed: 0,
+        degrade_after_held: Some(20),
+        ..EngineConfig::default()
+    };
+    config.planner.work_budget = Some(60_000);
+    let mut engine = Engine::new(game, config).expect("the game starts");
+    let mut driver = Driver::Autoplay(4);
+    run_headless(&mut engine, &mut driver, 700, |_, _| {});
+    let stats = engine.stats();
+    assert!(stats.degraded_spells > 0, "the show held too long");
+    assert!(
+        !stats.degraded_frames.is_empty(),
+        "frames were let go short"
+    );
+    for t in &stats.degraded_frames {
+        assert!(
+            stats.short_frames.iter().any(|(s, _)| s == t),
+            "tick {t} reported short"
+        );
+    }
+    assert!(
+        stats.pauses < 300,
+        "{} of 700 ticks held (310 before the allowance reached the stuck frame)",
+        stats.pauses
+    );
+    assert_only_reported_breaches(&engine);
+}
+
 /// A flight that is not kept is verified in stretches and let go (flat memory over a long
 /// show), and the verdict on it is the one on the whole flight kept: the same breaches (here
 /// the short frames after a loss, in the first stretch), the same closest pair.
