@@ -1060,8 +1060,6 @@ impl Spicomp {
         }
     }
 
-    /// How long drone `i` must hold still at the start of a step out of `plan`'s frame: a drone
-    /// showing a pixel there holds it lit for the hold time.
     /// The forward search's own placement of hidden drones (the backward search off): for
     /// every pixel of the frames below that needs a fresh drone and has none waiting there, a
     /// free drone (the nearest of those within [`LOOKAHEAD_TICKS`] steps) flies one
@@ -1121,6 +1119,8 @@ impl Spicomp {
         steered
     }
 
+    /// How long drone `i` must hold still at the start of a step out of `plan`'s frame: a drone
+    /// showing a pixel there holds it lit for the hold time.
     fn hold_after(&self, plan: &FramePlan, i: usize) -> f64 {
         if plan.pixel_of[i] != NO_PIXEL {
             self.hold()
