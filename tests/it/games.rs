@@ -29,6 +29,20 @@ pub(crate) fn unhurried_engine(name: &str, seed: u64) -> Engine {
     Engine::new(game, config).expect("the game starts")
 }
 
+/// A demo game at its default drone count under the headless commands' work budget (the same
+/// show on every run), with `tweak` applied to the configuration.
+fn budgeted_engine(name: &str, seed: u64, tweak: impl FnOnce(&mut EngineConfig)) -> Engine {
+    let game = game(name);
+    let mut config = EngineConfig {
+        drones: game.default_drones(),
+        seed,
+        ..EngineConfig::default()
+    };
+    config.planner.work_budget = Some(60_000);
+    tweak(&mut config);
+    Engine::new(game, config).expect("the game starts")
+}
+
 fn engine(game: &Arc<dyn Game>) -> Engine {
     let config = EngineConfig {
         drones: game.default_drones(),
@@ -343,14 +357,7 @@ fn steps_with_pixels_short_after_a_loss_are_flown_not_refused() {
 #[test]
 fn after_a_loss_frames_are_short_for_a_few_ticks_only() {
     use swarmcade::controller::{Driver, run_headless};
-    let game = game("invaders");
-    let mut config = EngineConfig {
-        drones: game.default_drones(),
-        seed: 0,
-        ..EngineConfig::default()
-    };
-    config.planner.work_budget = Some(60_000);
-    let mut engine = Engine::new(game, config).expect("the game starts");
+    let mut engine = budgeted_engine("invaders", 0, |_| {});
     let mut driver = Driver::Autoplay(4);
     run_headless(&mut engine, &mut driver, 100, |_, _| {});
     engine.fail_drones(5);
@@ -378,15 +385,7 @@ fn after_a_loss_frames_are_short_for_a_few_ticks_only() {
 #[test]
 fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
     use swarmcade::controller::{Driver, run_headless};
-    let game = game("invaders");
-    let mut config = EngineConfig {
-        drones: game.default_drones(),
-        seed: 0,
-        degrade_after_held: Some(20),
-        ..EngineConfig::default()
-    };
-    config.planner.work_budget = Some(60_000);
-    let mut engine = Engine::new(game, config).expect("the game starts");
+    let mut engine = budgeted_engine("invaders", 0, |c| c.degrade_after_held = Some(20));
     let mut driver = Driver::Autoplay(4);
     run_headless(&mut engine, &mut driver, 700, |_, _| {});
     let stats = engine.stats();
@@ -416,15 +415,7 @@ fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
 fn a_flight_verified_in_stretches_gets_the_verdict_of_the_whole() {
     use swarmcade::controller::{Driver, SETTLE_FRAMES, run_headless};
     let fly = |keep_flight: bool| {
-        let game = game("invaders");
-        let mut config = EngineConfig {
-            drones: game.default_drones(),
-            seed: 2,
-            keep_flight,
-            ..EngineConfig::default()
-        };
-        config.planner.work_budget = Some(60_000);
-        let mut engine = Engine::new(game, config).expect("the game starts");
+        let mut engine = budgeted_engine("invaders", 2, |c| c.keep_flight = keep_flight);
         let mut driver = Driver::Autoplay(4);
         run_headless(&mut engine, &mut driver, 80, |_, _| {});
         engine.fail_drones(20);
