@@ -383,6 +383,7 @@ impl EngineStats {
     pub fn shortfall_per_failure(&self) -> Vec<FailureShortfall> {
         let mut ticks: Vec<u64> = self.failures.iter().map(|(t, _)| *t).collect();
         ticks.dedup();
+        let degraded: FxHashSet<u64> = self.degraded_frames.iter().copied().collect();
         ticks
             .iter()
             .enumerate()
@@ -392,7 +393,7 @@ impl EngineStats {
                     .short_frames
                     .iter()
                     .copied()
-                    .filter(|&(t, _)| t > tick && t <= until && !self.degraded_frames.contains(&t))
+                    .filter(|&(t, _)| t > tick && t <= until && !degraded.contains(&t))
                     .collect();
                 FailureShortfall {
                     tick,

@@ -337,9 +337,10 @@ impl Spicomp {
     }
 
     /// Takes drones out of the show from the root frame on: each goes dark at the root's time
-    /// and backs out of the display (if it is in it) or holds where it is; every
-    /// frame planned with it lit, or where it should move, is planned again without it. Until tick `short_until` frames may be planned short of pixels (the pixels a lost
-    /// drone carried, until another drone can reach them); later frames must be complete.
+    /// and backs out of the display (if it is in it) or holds where it is; every frame planned
+    /// with it lit, or where it should move, is planned again without it. Until tick
+    /// `short_until` frames may be planned short of pixels (the pixels a lost drone carried,
+    /// until another drone can reach them); later frames must be complete.
     pub fn lose_drones(&mut self, tree: &FrameTree, drones: &[u32], short_until: u64) {
         for &d in drones {
             if (d as usize) < self.drones {
@@ -871,6 +872,9 @@ impl Spicomp {
         let on_the_way = depth < -0.01 && depth > 1e-4 - front;
         if !on_the_way {
             let blocks_display = depth > -0.01 && depth < self.clearance();
+            if !blocks_display {
+                return None;
+            }
             let lateral = |p: Vec3| p - normal * p.dot(normal);
             let place_taken = (0..self.drones).any(|l| {
                 l != d
@@ -878,7 +882,7 @@ impl Spicomp {
                     && positions[l].dot(normal) < -0.01
                     && lateral(positions[l]).distance(lateral(at)) < self.clearance()
             });
-            if !blocks_display || place_taken {
+            if place_taken {
                 return None;
             }
         }
