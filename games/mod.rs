@@ -31,13 +31,14 @@ pub fn by_name(name: &str) -> Option<Arc<dyn Game>> {
 /// as `swarmcade tree` uses) and `gun` (a canvas whose parking holds the swarm). Other games
 /// have one scene.
 pub fn sized_for(name: &str, drones: usize) -> Option<Arc<dyn Game>> {
-    let safe = swarmcade::motion::Limits::default().safe_distance;
+    let limits = swarmcade::motion::Limits::default();
+    let spacing = swarmcade::game::CanvasConfig::for_limits(&limits).spacing;
     match name {
         "shapes" => Some(Arc::new(shapes::Shapes::for_pixels(drones * 2 / 3, 2, 3))),
         "gun" => Some(Arc::new(gun::Gun::for_drones(
             drones,
-            safe * std::f32::consts::SQRT_2,
-            safe,
+            spacing,
+            limits.safe_distance,
         ))),
         _ => by_name(name),
     }

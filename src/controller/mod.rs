@@ -302,6 +302,21 @@ fn verify_stretch(
     )
 }
 
+/// The report on a flight: `later`'s stretch appended to the report on the stretches before
+/// it, if any.
+fn joined(
+    before: Option<crate::verify::Report>,
+    later: crate::verify::Report,
+) -> crate::verify::Report {
+    match before {
+        Some(mut whole) => {
+            whole.append(later, VerifyOptions::default().max_reported);
+            whole
+        }
+        None => later,
+    }
+}
+
 /// What one tick did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TickReport {
@@ -694,14 +709,7 @@ impl Engine {
     pub fn verify_flight(&self) -> crate::verify::Report {
         let (show, tracking) = self.finished_show();
         let latest = verify_stretch(&show, tracking, self.settled.is_some());
-        match &self.settled {
-            Some(settled) => {
-                let mut whole = settled.clone();
-                whole.append(latest, VerifyOptions::default().max_reported);
-                whole
-            }
-            None => latest,
-        }
+        joined(self.settled.clone(), latest)
     }
 
     /// When the flight is not kept, verifies the frames recorded so far and lets them go once
@@ -712,10 +720,7 @@ impl Engine {
         }
         let (show, tracking) = self.recorder.take_settled();
         let report = verify_stretch(&show, tracking, self.settled.is_some());
-        match &mut self.settled {
-            Some(settled) => settled.append(report, VerifyOptions::default().max_reported),
-            None => self.settled = Some(report),
-        }
+        self.settled = Some(joined(self.settled.take(), report));
     }
 
     /// Figures so far.

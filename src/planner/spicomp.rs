@@ -451,6 +451,14 @@ impl Spicomp {
         }
     }
 
+    /// The display's unit normal, pointing back towards the transit and parking planes (zero
+    /// without a transit plane).
+    fn display_normal(&self) -> Vec3 {
+        self.params
+            .transit
+            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero())
+    }
+
     fn clearance(&self) -> f32 {
         self.limits.safe_distance + self.params.clearance_margin
     }
@@ -876,9 +884,8 @@ impl Spicomp {
                 return None;
             }
             let lateral = |p: Vec3| p - normal * p.dot(normal);
-            let place_taken = (0..self.drones).any(|l| {
+            let place_taken = self.lost.ones().any(|l| {
                 l != d
-                    && self.lost.get(l)
                     && positions[l].dot(normal) < -0.01
                     && lateral(positions[l]).distance(lateral(at)) < self.clearance()
             });
@@ -892,10 +899,7 @@ impl Spicomp {
 
     /// Lost drones on their way out of the display fly one step on (giving way in conflicts).
     fn back_out_lost(&self, parent_positions: &[Vec3], draft: &mut Draft) {
-        for d in 0..self.drones {
-            if !draft.lost.get(d) {
-                continue;
-            }
+        for d in self.lost.ones() {
             if let Some(to) = self.lost_exit_step(parent_positions, d) {
                 draft.move_to(d, to, 0.0, parent_positions);
                 draft.own.set(d, true);
@@ -912,12 +916,11 @@ impl Spicomp {
         // Lost drones in front of the display box no one in: nothing dodges forwards.
         let near = 2.0 * self.clearance() + self.limits.reach(self.step);
         let at = parent_plan.positions[d as usize];
-        let normal = self
-            .params
-            .transit
-            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero());
-        (0..self.drones)
-            .filter(|&l| draft.lost.get(l) && parent_plan.positions[l].dot(normal) > -0.01)
+        let normal = self.display_normal();
+        draft
+            .lost
+            .ones()
+            .filter(|&l| parent_plan.positions[l].dot(normal) > -0.01)
             .any(|l| parent_plan.positions[l].distance(at) < near)
     }
 
@@ -926,7 +929,7 @@ impl Spicomp {
     fn blocked_by_lost(&self, draft: &Draft) -> FxHashSet<usize> {
         let clearance = self.clearance();
         let mut blocked = FxHashSet::default();
-        for d in (0..self.drones).filter(|&d| draft.lost.get(d)) {
+        for d in draft.lost.ones() {
             let at = draft.plan.positions[d];
             draft.pixel_grid.for_each_near(at, clearance, |p| {
                 if draft.pixels[p as usize].distance(at) < clearance {
@@ -1381,10 +1384,7 @@ impl Spicomp {
         let hold = self.hold_after(parent_plan, wi);
         // Prefer moves within the drone's own plane (parallel to the display) or straight back
         // out of it, away from the threat; every placement is checked anyway.
-        let normal = self
-            .params
-            .transit
-            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero());
+        let normal = self.display_normal();
         let in_plane = |d: Vec3| (d - normal * d.dot(normal)).normalize_or_zero();
         let away = in_plane(from - away_from);
         let (a, b) = if normal == Vec3::ZERO {
