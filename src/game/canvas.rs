@@ -117,6 +117,12 @@ impl SkyCanvas {
         self.config.transit_gap
     }
 
+    /// Distance under which pixels hide each other: exactly at the safe distance two drones
+    /// could show them, but not move around them with any margin.
+    fn hide_within(&self) -> f32 {
+        self.safe_distance * 1.03
+    }
+
     /// Rasterises a world: every sprite pixel on the canvas becomes a frame pixel. Higher
     /// layers are drawn first; a pixel that would come closer than the safe distance to one
     /// already drawn is hidden behind it. Hopping sprites snap to whole cells.
@@ -126,9 +132,7 @@ impl SkyCanvas {
             let e = &world.entities()[i];
             (-e.layer, e.id)
         });
-        // Pixels closer than a little over the safe distance hide each other: exactly at the
-        // safe distance two drones could show them, but not move around them with any margin.
-        let hide_within = self.safe_distance * 1.03;
+        let hide_within = self.hide_within();
         let mut grid = SpatialHash::new(hide_within);
         let mut pixels: Vec<Pixel> = Vec::new();
         let mut keys = Vec::new();
@@ -253,7 +257,7 @@ impl SkyCanvas {
         child: &Frame,
         tracked: &mut Vec<TrackedPixel>,
     ) {
-        let gap = self.safe_distance * 1.03;
+        let gap = self.hide_within();
         let motion = |w: &TrackedPixel| {
             let from = parent.pixels()[w.start as usize].position;
             (from, child.pixels()[w.end as usize].position - from)
