@@ -73,9 +73,12 @@ pub struct Gun {
 }
 
 impl Default for Gun {
-    /// A canvas whose parking plane holds 2,000 drones at the default cell spacing (√2 × 1.5 m).
+    /// A canvas whose parking plane holds 2,000 drones at the default limits and cell spacing
+    /// (√2 × the 1.5 m safe distance).
     fn default() -> Gun {
-        Gun::for_drones(2000, 1.5 * std::f32::consts::SQRT_2, 1.5)
+        let limits = swarmcade::motion::Limits::default();
+        let spacing = swarmcade::game::CanvasConfig::for_limits(&limits).spacing;
+        Gun::for_drones(2000, spacing, limits.safe_distance)
     }
 }
 
