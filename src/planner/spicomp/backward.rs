@@ -1,0 +1,222 @@
+//! The backward search (RelocateHidden): every free drone's earliest free state on the
+//! branch, the choice of the drone that serves an unassigned pixel, and idle drones sent
+//! back to parking when they stand in a relocation's way.
+
+use super::*;
+
+impl Spicomp {
+    /// The earliest path index from which each drone is idle everywhere below on the planned
+    /// tree (so its motion after that frame may be rewritten without touching other branches).
+    pub(super) fn earliest_free(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+    ) -> Vec<u16> {
+        let n = self.drones;
+        let mut earliest = vec![0u16; n];
+        let mut settled = BitSet::new(n);
+        for j in (0..path.len()).rev() {
+            let f = path[j];
+            let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
+            let mut busy = self.aux[&f].own.clone();
+            for c in tree.live_children(f) {
+                if c != next_on_path
+                    && let Some(aux) = self.aux.get(&c)
+                {
+                    busy.union_with(&aux.subtree);
+                }
+            }
+            for (w, (&b, &s)) in busy.words().iter().zip(settled.words()).enumerate() {
+                let mut fresh = b & !s;
+                while fresh != 0 {
+                    let bit = fresh.trailing_zeros() as usize;
+                    fresh &= fresh - 1;
+                    let i = w * 64 + bit;
+                    if i < n {
+                        earliest[i] = j as u16;
+                    }
+                }
+            }
+            settled.union_with(&busy);
+        }
+        earliest
+    }
+
+    /// RelocateHidden: serves `pixels` by relocating free drones from their earliest free
+    /// states. Returns how many pixels got a drone.
+    pub(super) fn relocate_hidden(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        draft: &mut Draft,
+        pixels: &[usize],
+    ) -> usize {
+        let parent = *path.last().expect("path ends at the parent");
+        let earliest = self.earliest_free(tree, frame, path);
+        let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
+        let t_frame = tree.time(frame);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let parent_positions = self
+            .plan
+            .get(parent)
+            .expect("parent planned")
+            .positions
+            .clone();
+        // Every free drone's earliest free state: where, and from when it may move.
+        let free: Vec<(u32, Vec3, f64)> = (0..self.drones)
+            .filter(|&i| draft.is_free(i, &parent_positions))
+            .map(|i| {
+                let j = earliest[i] as usize;
+                let plan_j = self.plan.get(path[j]).expect("path planned");
+                let ready = times[j] + self.hold_after(plan_j, i);
+                (i as u32, plan_j.positions[i], ready)
+            })
+            .filter(|&(_, _, ready)| ready < t_frame)
+            .collect();
+        let node = tree.node(frame);
+        let mut lists: Vec<(usize, Vec<(u32, f32)>)> = pixels
+            .iter()
+            .map(|&p| {
+                let q = node.frame.pixels()[p].position;
+                let list = free
+                    .iter()
+                    .filter_map(|&(i, at, ready)| {
+                        let d = at.distance(q);
+                        ((d as f64) <= vmax * (t_frame - ready)).then_some((i, d))
+                    })
+                    .collect();
+                (p, list)
+            })
+            .collect();
+        lists.sort_by_key(|(p, list)| (list.len(), *p));
+        let mut served = 0;
+        for (p, list) in lists {
+            let q = node.frame.pixels()[p].position;
+            let mut options: Vec<(u32, f32)> = list
+                .into_iter()
+                .filter(|&(i, _)| draft.is_free(i as usize, &parent_positions))
+                .collect();
+            let mut pushes_left = MAX_PUSHES_PER_PIXEL;
+            for _ in 0..self.params.relocation_candidates {
+                let Some((i, _)) = sample_weighted(&mut self.rng, &options, self.params.epsilon)
+                else {
+                    break;
+                };
+                options.retain(|&(u, _)| u != i);
+                let j = earliest[i as usize] as usize;
+                let plan_j = self.plan.get(path[j]).expect("path planned");
+                let start = plan_j.positions[i as usize];
+                let ready = times[j] + self.hold_after(plan_j, i as usize);
+                let attempt = |me: &Self, draft: &Draft, blocker: &mut Option<(u32, usize)>| {
+                    me.find_relocation(
+                        tree, frame, path, &times, draft, i, j, start, ready, q, blocker,
+                    )
+                };
+                let mut blocker = None;
+                let mut relocation = attempt(self, draft, &mut blocker);
+                // A dark drone standing idle in the way (next to the pixel, most often) is
+                // sent back to parking early enough to clear the way, and the paths tried
+                // again.
+                if relocation.is_none()
+                    && pushes_left > 0
+                    && let Some((u, at)) = blocker
+                    && u != i
+                    && self.push_back(tree, frame, path, &times, draft, &earliest, u, at)
+                {
+                    pushes_left -= 1;
+                    relocation = attempt(self, draft, &mut blocker);
+                }
+                if let Some(relocation) = relocation {
+                    self.apply_relocation(tree, path, &times, draft, j, &relocation, Some(p));
+                    served += 1;
+                    break;
+                }
+            }
+        }
+        served
+    }
+
+    /// An idle drone boxed in where a sprite is coming, unable to step aside within the step:
+    /// sends it back to parking from its earliest free state, earlier on the branch, if that is
+    /// safe. Held in place, it would fail this frame on every tick for good.
+    pub(super) fn push_back_boxed(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        draft: &mut Draft,
+        drone: u32,
+    ) -> bool {
+        let earliest = self.earliest_free(tree, frame, path);
+        let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
+        self.push_back(
+            tree,
+            frame,
+            path,
+            &times,
+            draft,
+            &earliest,
+            drone,
+            path.len(),
+        )
+    }
+
+    /// Sends idle drone `u`, standing in the way of a relocation in the step into path frame
+    /// `at` (or the frame being planned), straight back to the parking plane from its earliest
+    /// free state, if that is safe. Returns whether it went.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn push_back(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &mut Draft,
+        earliest: &[u16],
+        u: u32,
+        at: usize,
+    ) -> bool {
+        let Some(transit) = self.params.transit else {
+            return false;
+        };
+        let parent = *path.last().expect("path ends at the parent");
+        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        let e = earliest[u as usize] as usize;
+        if e >= at || !draft.is_free(u as usize, parent_positions) {
+            return false;
+        }
+        let plan_e = self.plan.get(path[e]).expect("path planned");
+        let start = plan_e.positions[u as usize];
+        let normal = transit.normal.normalize_or_zero();
+        let depth = start.dot(normal);
+        if depth < -0.01 || depth >= transit.parking - 0.01 {
+            return false; // not between the display and the parking plane
+        }
+        let target = start + normal * (transit.parking - depth);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let ready = times[e] + self.hold_after(plan_e, u as usize);
+        let ticks = (start.distance(target) as f64 / (vmax * self.step) - 1e-9).ceil();
+        let arrive = self.next_tick(times[e], ready) + ticks * self.step;
+        let t_frame = tree.time(frame);
+        if arrive > t_frame + 1e-9 {
+            return false;
+        }
+        let mut r = Relocation {
+            drone: u,
+            start,
+            points: waypoints(&[(ready, start), (arrive, target), (t_frame, target)]),
+            off_path: Vec::new(),
+        };
+        let mut ignored = None;
+        match self.relocation_is_safe(tree, frame, path, times, draft, e, &r, &mut ignored) {
+            Some(modes) => {
+                r.off_path = modes;
+                self.apply_relocation(tree, path, times, draft, e, &r, None);
+                true
+            }
+            None => false,
+        }
+    }
+}

@@ -1,0 +1,347 @@
+//! Conflict repair within one step: conflicts among the movers of a drafted step, hoppers
+//! that give their pixel back, idle drones that dodge a tracked sprite (pushing neighbours),
+//! and the single-drone conflict query every check goes through.
+
+use super::*;
+
+impl Spicomp {
+    /// Finds conflicts among the drones that move in the draft's step and repairs them:
+    /// hoppers give their pixel back (and are not tried for it again), idle drones step aside.
+    /// Returns how many pixels were freed.
+    pub(super) fn resolve_conflicts(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        draft: &mut Draft,
+        excluded: &mut FxHashSet<(usize, u32)>,
+        report: &mut PlanReport,
+        accept_short: bool,
+    ) -> Result<usize, TrialFailure> {
+        const ROUNDS: usize = 8;
+        let parent = *path.last().expect("path ends at the parent");
+        let mut parent_plan = self.plan.get(parent).expect("parent planned").clone();
+        let mut freed = 0;
+        for _ in 0..ROUNDS {
+            let conflicts = self.draft_conflicts(&parent_plan, draft);
+            if conflicts.is_empty() {
+                return Ok(freed);
+            }
+            let mut handled = FxHashSet::default();
+            for (a, b, distance) in conflicts {
+                if handled.contains(&a) || handled.contains(&b) {
+                    continue;
+                }
+                // A drone flying on along another branch's relocation, or a lost drone backing
+                // out, simply stops instead.
+                if let Some(c) = [a, b]
+                    .into_iter()
+                    .find(|&c| draft.continuing.get(c as usize))
+                {
+                    handled.insert(c);
+                    draft.continuing.set(c as usize, false);
+                    let pixel = draft.plan.pixel_of[c as usize];
+                    draft.release(c as usize, &parent_plan.positions);
+                    if pixel != NO_PIXEL {
+                        freed += 1;
+                    }
+                    continue;
+                }
+                let (ta, tb) = (draft.tracked.get(a as usize), draft.tracked.get(b as usize));
+                if ta && tb {
+                    let node = tree.node(frame);
+                    return Err(TrialFailure::Fatal(PlanError::TrackedConflict {
+                        tick: node.tick,
+                        a: draft.plan.pixel_of[a as usize],
+                        b: draft.plan.pixel_of[b as usize],
+                        distance,
+                    }));
+                }
+                // The flexible one: a hopper first, else whichever is not tracked (and not lost:
+                // a lost drone cannot move).
+                let (ha, hb) = (draft.hopper.get(a as usize), draft.hopper.get(b as usize));
+                let (la, lb) = (draft.lost.get(a as usize), draft.lost.get(b as usize));
+                let flexible = if hb || ta || la {
+                    b
+                } else if ha || tb || lb {
+                    a
+                } else {
+                    b
+                };
+                let other = if flexible == a { b } else { a };
+                handled.insert(flexible);
+                if draft.hopper.get(flexible as usize) {
+                    let pixel = draft.plan.pixel_of[flexible as usize] as usize;
+                    draft.release(flexible as usize, &parent_plan.positions);
+                    excluded.insert((pixel, flexible));
+                    freed += 1;
+                } else if self.dodge(&parent_plan, draft, flexible, other) {
+                    report.dodges += 1;
+                } else if (accept_short || self.boxed_by_lost(&parent_plan, draft, flexible))
+                    && draft.tracked.get(other as usize)
+                {
+                    if !accept_short {
+                        let pixel = draft.plan.pixel_of[other as usize] as usize;
+                        draft.short_by_loss.insert(pixel);
+                    }
+                    // Degraded: the sprite pixel that cannot get past (a lost drone never will)
+                    // stays where it is, unshown for this frame, rather than the show holding.
+                    let o = other as usize;
+                    draft.tracked.set(o, false);
+                    draft.hopper.set(o, true);
+                    let pixel = draft.plan.pixel_of[o] as usize;
+                    draft.release(o, &parent_plan.positions);
+                    excluded.insert((pixel, other));
+                    freed += 1;
+                } else if !draft.lost.get(flexible as usize)
+                    && self.push_back_boxed(tree, frame, path, draft, flexible)
+                {
+                    // Sent back to parking steps earlier, so it is gone before the sprite
+                    // comes; that rewrote the parent's plan too.
+                    parent_plan = self.plan.get(parent).expect("parent planned").clone();
+                    report.dodges += 1;
+                } else {
+                    return Err(TrialFailure::Boxed {
+                        drone: flexible,
+                        at: parent_plan.positions[flexible as usize],
+                        by: other,
+                    });
+                }
+            }
+        }
+        match self.draft_conflicts(&parent_plan, draft).first() {
+            None => Ok(freed),
+            Some(&(a, b, _)) => Err(TrialFailure::Boxed {
+                drone: a,
+                at: parent_plan.positions[a as usize],
+                by: b,
+            }),
+        }
+    }
+
+    /// All pairs (a, b, distance) closer than the clearance during the draft's step, where at
+    /// least one of the two moves.
+    pub(super) fn draft_conflicts(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &Draft,
+    ) -> Vec<(u32, u32, f32)> {
+        let step = self.step as f32;
+        let clearance = self.clearance();
+        let radius = self.query_radius();
+        let mut out = Vec::new();
+        for i in 0..self.drones {
+            let from = parent_plan.positions[i];
+            let to = draft.plan.positions[i];
+            if from == to {
+                continue;
+            }
+            let mi = DelayedMove {
+                from,
+                to,
+                delay: draft.plan.depart[i],
+            };
+            draft.grid.for_each_near(to, radius, |j| {
+                let j = j as usize;
+                if j == i {
+                    return;
+                }
+                let mj = DelayedMove {
+                    from: parent_plan.positions[j],
+                    to: draft.plan.positions[j],
+                    delay: draft.plan.depart[j],
+                };
+                let j_moves = mj.from != mj.to;
+                if j_moves && j < i {
+                    return; // the pair is seen from j's side
+                }
+                if draft.tracked.get(i) && draft.tracked.get(j) && same_motion(&mi, &mj) {
+                    return; // one sprite moving rigidly: distances stay as in the frame
+                }
+                if surely_clear(&mi, &mj, clearance) {
+                    return;
+                }
+                let d = min_distance_delayed(&mi, &mj, step);
+                if d < clearance {
+                    out.push((i as u32, j as u32, d));
+                }
+            });
+        }
+        out
+    }
+
+    /// Moves idle drone `w` out of the way of `threat` within one step, if a safe place exists.
+    /// A drone boxed in by other idle drones pushes the one in its way first (up to `depth`
+    /// deep).
+    pub(super) fn dodge(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &mut Draft,
+        w: u32,
+        threat: u32,
+    ) -> bool {
+        let from = draft.plan.positions[threat as usize];
+        self.dodge_with_pushes(parent_plan, draft, w, from, Some(threat), 2)
+    }
+
+    pub(super) fn dodge_with_pushes(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &mut Draft,
+        w: u32,
+        away_from: Vec3,
+        threat: Option<u32>,
+        depth: u32,
+    ) -> bool {
+        let wi = w as usize;
+        if draft.tracked.get(wi) || draft.plan.pixel_of[wi] != NO_PIXEL || draft.lost.get(wi) {
+            return false;
+        }
+        let from = parent_plan.positions[wi];
+        let hold = self.hold_after(parent_plan, wi);
+        // Prefer moves within the drone's own plane (parallel to the display) or straight back
+        // out of it, away from the threat; every placement is checked anyway.
+        let normal = self.display_normal();
+        let in_plane = |d: Vec3| (d - normal * d.dot(normal)).normalize_or_zero();
+        let away = in_plane(from - away_from);
+        let (a, b) = if normal == Vec3::ZERO {
+            (Vec3::X, Vec3::Z)
+        } else {
+            normal.any_orthonormal_pair()
+        };
+        let directions = [
+            away,
+            a,
+            -a,
+            b,
+            -b,
+            (a + b).normalize(),
+            (a - b).normalize(),
+            (b - a).normalize(),
+            -(a + b).normalize(),
+            // Last resorts, out of the plane: such a drone blocks the transit lanes for a while.
+            (away + normal).normalize_or_zero(),
+            normal,
+        ];
+        let mut blocker = None;
+        // A drone holding a pixel lit may cut the hold short (the pixel then shows for less of
+        // its tick) when a sprite needs the room — down to a sixteenth: a drone lit up to the
+        // step before, with a tracked sprite coming at it, may need nearly a whole step's reach
+        // (at a quarter, the 2,000-drone shapes soak held from tick 674 on; at a sixteenth it
+        // plays on).
+        // Never to nothing: the pixel must still be lit at its frame's time.
+        for delay in [hold, hold / 2.0, hold / 4.0, hold / 16.0] {
+            let reach = self.limits.reach(self.step - delay) * self.params.reach_margin;
+            for scale in [0.95, 0.5] {
+                for dir in directions {
+                    if dir == Vec3::ZERO {
+                        continue;
+                    }
+                    let to = from + dir * reach * scale;
+                    if to.z < 1.0 || draft.blocks_open_pixel(to, self.clearance()) {
+                        continue;
+                    }
+                    let mv = DelayedMove {
+                        from,
+                        to,
+                        delay: delay as f32,
+                    };
+                    match self.first_conflict(
+                        &parent_plan.positions,
+                        &draft.plan,
+                        &draft.grid,
+                        w,
+                        &mv,
+                    ) {
+                        None => {
+                            draft.move_to(wi, to, delay as f32, &parent_plan.positions);
+                            draft.own.set(wi, true);
+                            return true;
+                        }
+                        Some(hit) if blocker.is_none() && Some(hit) != threat => {
+                            blocker = Some(hit)
+                        }
+                        Some(_) => {}
+                    }
+                }
+            }
+            if hold == 0.0 {
+                break;
+            }
+        }
+        // Boxed in: push the first idle drone in the way, then try once more.
+        if depth > 0
+            && let Some(h) = blocker
+            && draft.is_free(h as usize, &parent_plan.positions)
+            && self.dodge_with_pushes(parent_plan, draft, h, from, Some(w), depth - 1)
+        {
+            return self.dodge_with_pushes(parent_plan, draft, w, away_from, threat, 0);
+        }
+        false
+    }
+
+    /// Moves idle drones that would stand too close to a pending pixel out of its way, so a
+    /// relocated drone can take it. Returns how many moved.
+    pub(super) fn clear_pixels(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+        pixels: &[usize],
+    ) -> usize {
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let node = tree.node(frame);
+        let clearance = self.clearance();
+        let mut moved = 0;
+        for &p in pixels {
+            let q = node.frame.pixels()[p].position;
+            let mut blockers = Vec::new();
+            draft.grid.for_each_near(q, clearance, |u| {
+                if draft.plan.positions[u as usize].distance(q) < clearance
+                    && draft.is_free(u as usize, &parent_plan.positions)
+                {
+                    blockers.push(u);
+                }
+            });
+            blockers.sort_unstable();
+            for u in blockers {
+                if self.dodge_with_pushes(parent_plan, draft, u, q, None, 1) {
+                    moved += 1;
+                }
+            }
+        }
+        moved
+    }
+
+    /// The first drone whose motion in a step comes within the clearance of `mv` (drone `v`'s
+    /// candidate motion in that step), if any.
+    pub(super) fn first_conflict(
+        &self,
+        parent_positions: &[Vec3],
+        plan: &FramePlan,
+        grid: &SpatialHash,
+        v: u32,
+        mv: &DelayedMove,
+    ) -> Option<u32> {
+        self.queries.set(self.queries.get() + 1);
+        let step = self.step as f32;
+        let clearance = self.clearance();
+        let mut hit = None;
+        grid.for_each_near(mv.to, self.query_radius(), |u| {
+            if u == v || hit.is_some() {
+                return;
+            }
+            let mu = DelayedMove {
+                from: parent_positions[u as usize],
+                to: plan.positions[u as usize],
+                delay: plan.depart[u as usize],
+            };
+            if !surely_clear(mv, &mu, clearance) && min_distance_delayed(mv, &mu, step) < clearance
+            {
+                hit = Some(u);
+            }
+        });
+        hit
+    }
+}

@@ -1,0 +1,294 @@
+//! The forward search (RandomAssignment): tracked pixels keep their drones, hopping pixels
+//! get a drone within one step's reach, idle drones go back to parking, and — with the
+//! backward search off — hidden drones are steered one step a tick towards upcoming hops.
+
+use super::*;
+
+impl Spicomp {
+    /// The pixels that need a fresh drone (none carries them in) in the frames up to
+    /// [`LOOKAHEAD_TICKS`] below `frame`.
+    pub(super) fn upcoming_hops(&self, tree: &FrameTree, frame: FrameId) -> Upcoming {
+        let mut hops = Upcoming {
+            grid: SpatialHash::new(1.0),
+            positions: Vec::new(),
+        };
+        let last_tick = tree.node(frame).tick + LOOKAHEAD_TICKS;
+        let mut stack: Vec<FrameId> = tree.live_children(frame).collect();
+        while let Some(g) = stack.pop() {
+            let node = tree.node(g);
+            if node.tick > last_tick {
+                continue;
+            }
+            let mut carried = vec![false; node.frame.len()];
+            for w in &node.tracking {
+                carried[w.end as usize] = true;
+            }
+            for (k, p) in node.frame.pixels().iter().enumerate() {
+                if !carried[k] {
+                    hops.grid.insert(p.position, hops.positions.len() as u32);
+                    hops.positions.push(p.position);
+                }
+            }
+            stack.extend(tree.live_children(g));
+        }
+        hops
+    }
+
+    /// Tracked pixels keep their drone and follow their straight line.
+    pub(super) fn place_tracked(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+    ) -> Result<(), TrialFailure> {
+        let node = tree.node(frame);
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let reach = self.limits.reach(self.step);
+        for w in &node.tracking {
+            let drone = parent_plan.drone_of[w.start as usize];
+            let end = node.frame.pixels()[w.end as usize].position;
+            if drone == NO_DRONE || draft.lost.get(drone as usize) {
+                continue; // no (working) drone on the parent pixel: the end pixel hops
+            }
+            let distance = parent_plan.positions[drone as usize].distance(end);
+            if distance > reach * 1.0001 {
+                return Err(TrialFailure::Fatal(PlanError::TrackTooFast {
+                    tick: node.tick,
+                    pixel: w.end,
+                    distance,
+                    reach,
+                }));
+            }
+            draft.move_to(drone as usize, end, 0.0, &parent_plan.positions);
+            draft.plan.assign(w.end as usize, drone as usize);
+            draft.tracked.set(drone as usize, true);
+            draft.own.set(drone as usize, true);
+        }
+        Ok(())
+    }
+
+    /// Idle drones between the display and the parking plane go back to parking, a step at a
+    /// time (and keep going once started): drones left in the display by hops would corner
+    /// tracked sprites, and drones left in the transit plane would block its traffic. Drones
+    /// idle in the display plane start back only when a tracked sprite comes near (they may
+    /// still serve the next hop of a bullet at distance zero). A drone whose spot behind is
+    /// taken slides sideways on its way in.
+    ///
+    /// With `early` (before the forward search) only drones standing in the display plane
+    /// near a tracked sprite start back, and none a pixel of this frame could use where it
+    /// stands; the rest go after the pixels are served, so a drone on its way back can still
+    /// take a pixel that reappears where it is.
+    pub(super) fn retreat_idle(&self, parent: FrameId, draft: &mut Draft, early: bool) {
+        let Some(transit) = self.params.transit else {
+            return;
+        };
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let normal = transit.normal.normalize_or_zero();
+        let parking = transit.parking;
+        let clearance = self.clearance();
+        let watch = clearance + 3.0 * self.limits.reach(self.step);
+        let (side_a, side_b) = normal.any_orthonormal_pair();
+        for i in 0..self.drones {
+            if !draft.is_free(i, &parent_plan.positions) {
+                continue;
+            }
+            let from = parent_plan.positions[i];
+            let depth = from.dot(normal);
+            if depth < -0.01 || depth >= parking - 1e-3 {
+                continue;
+            }
+            let retreating = depth > 0.01;
+            if early && (retreating || draft.blocks_open_pixel(from, self.limits.reach(self.step)))
+            {
+                continue;
+            }
+            let threatened = retreating || {
+                let mut near = false;
+                draft.grid.for_each_near(from, watch, |u| {
+                    near |= draft.tracked.get(u as usize)
+                        && draft.plan.positions[u as usize].distance(from) < watch;
+                });
+                near
+            };
+            if !threatened || draft.awaits_hop(from) {
+                continue;
+            }
+            let hold = self.hold_after(parent_plan, i);
+            let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
+            // Straight back first; where that is taken, back and sideways at once.
+            let full_back = (parking - depth).min(reach);
+            let mut targets = vec![from + normal * full_back];
+            for back in [full_back, 0.7 * full_back, 0.4 * full_back] {
+                let sideways = (reach * reach - back * back).max(0.0).sqrt() * 0.95;
+                if sideways < 0.05 {
+                    continue;
+                }
+                for dir in [
+                    side_a,
+                    -side_a,
+                    side_b,
+                    -side_b,
+                    (side_a + side_b).normalize(),
+                    (side_a - side_b).normalize(),
+                    (side_b - side_a).normalize(),
+                    -(side_a + side_b).normalize(),
+                ] {
+                    targets.push(from + normal * back + dir * sideways);
+                }
+            }
+            let chosen = targets.into_iter().find(|&to| {
+                let mv = DelayedMove {
+                    from,
+                    to,
+                    delay: hold as f32,
+                };
+                !draft.blocks_open_pixel(to, clearance)
+                    && self
+                        .first_conflict(
+                            &parent_plan.positions,
+                            &draft.plan,
+                            &draft.grid,
+                            i as u32,
+                            &mv,
+                        )
+                        .is_none()
+            });
+            if let Some(to) = chosen {
+                draft.move_to(i, to, hold as f32, &parent_plan.positions);
+                draft.own.set(i, true);
+            }
+        }
+    }
+
+    /// The forward search's own placement of hidden drones (the backward search off): for
+    /// every pixel of the frames below that needs a fresh drone and has none waiting there, a
+    /// free drone (the nearest of those within [`LOOKAHEAD_TICKS`] steps) flies one
+    /// step towards it, where that step is safe. Returns how many drones were steered.
+    pub(super) fn steer_hidden(&self, parent: FrameId, draft: &mut Draft) -> usize {
+        if draft.upcoming.positions.is_empty() {
+            return 0;
+        }
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let parent_positions = &parent_plan.positions;
+        let reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let radius = reach * LOOKAHEAD_TICKS as f32;
+        let clearance = self.clearance();
+        let upcoming = Arc::clone(&draft.upcoming);
+        let mut steered = 0;
+        for &q in &upcoming.positions {
+            let mut waiting = false;
+            draft.grid.for_each_near(q, 0.05, |u| {
+                waiting |= draft.plan.positions[u as usize].distance(q) < 0.05;
+            });
+            if waiting {
+                continue;
+            }
+            let mut candidates: Vec<(u32, f32)> = Vec::new();
+            draft.grid.for_each_near(q, radius, |u| {
+                let i = u as usize;
+                let d = parent_positions[i].distance(q);
+                if d < radius && draft.is_free(i, parent_positions) {
+                    candidates.push((u, d));
+                }
+            });
+            // Nearest first, so the drone steered in the step before (now the nearest) flies on
+            // instead of another one starting out each step.
+            candidates.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            for &(u, _) in candidates.iter().take(3) {
+                let i = u as usize;
+                let from = parent_positions[i];
+                let hold = self.hold_after(parent_plan, i);
+                let step = self.limits.reach(self.step - hold) * self.params.reach_margin;
+                let mv = DelayedMove {
+                    from,
+                    to: from + (q - from).clamp_length_max(step),
+                    delay: hold as f32,
+                };
+                let safe = !draft.blocks_open_pixel(mv.to, clearance)
+                    && self
+                        .first_conflict(parent_positions, &draft.plan, &draft.grid, u, &mv)
+                        .is_none();
+                if safe {
+                    draft.move_to(i, mv.to, mv.delay, parent_positions);
+                    draft.own.set(i, true);
+                    steered += 1;
+                    break;
+                }
+            }
+        }
+        steered
+    }
+
+    /// How long drone `i` must hold still at the start of a step out of `plan`'s frame: a drone
+    /// showing a pixel there holds it lit for the hold time.
+    pub(super) fn hold_after(&self, plan: &FramePlan, i: usize) -> f64 {
+        if plan.pixel_of[i] != NO_PIXEL {
+            self.hold()
+        } else {
+            0.0
+        }
+    }
+
+    /// RandomAssignment within one step: returns how many pixels got a drone.
+    pub(super) fn forward_assign(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent: FrameId,
+        draft: &mut Draft,
+        pixels: &[usize],
+        excluded: &FxHashSet<(usize, u32)>,
+    ) -> usize {
+        let node = tree.node(frame);
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let parent_grid = &self.aux[&parent].grid;
+        let full_reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let mut candidates: Vec<(usize, Vec<(u32, f32)>)> = pixels
+            .iter()
+            .map(|&p| {
+                let q = node.frame.pixels()[p].position;
+                let mut list = Vec::new();
+                parent_grid.for_each_near(q, full_reach, |u| {
+                    if !draft.is_free(u as usize, &parent_plan.positions)
+                        || excluded.contains(&(p, u))
+                    {
+                        return;
+                    }
+                    let d = parent_plan.positions[u as usize].distance(q);
+                    let hold = self.hold_after(parent_plan, u as usize);
+                    let reach = self.limits.reach(self.step - hold) * self.params.reach_margin;
+                    if d <= reach || d == 0.0 {
+                        list.push((u, d));
+                    }
+                });
+                list.sort_by_key(|&(u, _)| u);
+                (p, list)
+            })
+            .collect();
+        // Most constrained pixel first (fewest candidates), ties by index for determinism.
+        candidates.sort_by_key(|(p, list)| (list.len(), *p));
+        let mut assigned = 0;
+        for (p, list) in candidates {
+            let free: Vec<(u32, f32)> = list
+                .into_iter()
+                .filter(|&(u, _)| draft.is_free(u as usize, &parent_plan.positions))
+                .collect();
+            let Some((u, d)) = sample_weighted(&mut self.rng, &free, self.params.epsilon) else {
+                continue;
+            };
+            let q = node.frame.pixels()[p].position;
+            let delay = if d == 0.0 {
+                0.0
+            } else {
+                self.hold_after(parent_plan, u as usize) as f32
+            };
+            draft.move_to(u as usize, q, delay, &parent_plan.positions);
+            draft.plan.assign(p, u as usize);
+            draft.hopper.set(u as usize, true);
+            draft.own.set(u as usize, true);
+            assigned += 1;
+        }
+        assigned
+    }
+}

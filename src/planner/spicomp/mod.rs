@@ -1,0 +1,457 @@
+//! SPICOMP: sampling-based pixel contingency formation planning (§VI).
+//!
+//! Frames are planned in depth-first order from the root. For each new frame the **forward
+//! search** keeps tracked pixels on their drones, gives each hopping pixel a drone within one
+//! step's reach by RandomAssignment (weights `1/(D+ε)`, most-constrained pixel first), and
+//! resolves conflicts: a conflicting hopper is re-sampled, an idle drone in a tracked sprite's
+//! way steps aside. The **backward search** (RelocateHidden) then serves the pixels still
+//! without a drone: for every free drone it finds the earliest frame on the branch from which
+//! the drone is idle everywhere below (so rewriting its motion cannot disturb any other
+//! branch), keeps the drones that can reach the pixel in time, samples one, and plans its
+//! relocation as a straight line checked against everything already planned — on the branch
+//! and, where the drone now holds a new place, in the branches hanging off it.
+//!
+//! With the backward search off (the paper's comparison) the forward search places the hidden
+//! drones itself: each step, for every pixel of the frames already below that needs a fresh
+//! drone, the nearest free drone flies one step towards it.
+//!
+//! Up to `Trial_max` fresh samples are tried per frame; a frame that still fails sends the
+//! search back to re-plan its parent (only frames planned in the same call: frames planned
+//! earlier are verified and may already be flying). Plans of frames that stay in the tree are
+//! kept between calls, so a call that adds no frame costs almost nothing (the paper's reuse).
+
+use super::bitset::BitSet;
+use super::{PlanError, PlannerParams};
+use crate::model::{ContingencyPlan, FrameId, FramePlan, FrameTree, NO_DRONE, NO_PIXEL};
+use crate::motion::{DelayedMove, Limits, SpatialHash, min_distance_delayed};
+use glam::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+mod backward;
+mod conflicts;
+mod draft;
+mod forward;
+mod loss;
+mod motion;
+mod search;
+mod store;
+
+/// What one call of [`Spicomp::plan`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlanReport {
+    /// Frames planned in this call.
+    pub planned_frames: usize,
+    /// Hopping pixels served by the forward search.
+    pub forward_assignments: usize,
+    /// Hopping pixels served by relocating a hidden drone (backward search).
+    pub relocations: usize,
+    /// Idle drones moved out of a tracked sprite's way.
+    pub dodges: usize,
+    /// Hidden drones moved one step towards a pixel of a later frame by the forward search
+    /// (only with the backward search off).
+    pub steered: usize,
+    /// Trials made over all frames.
+    pub trials: u32,
+    /// Times the search went back to re-plan a parent frame.
+    pub backtracks: u32,
+    /// Planned subtrees sent back for planning again because a relocation changed a drone's
+    /// state where they fork off.
+    pub replans: u32,
+    /// Wall-clock time of the call.
+    pub elapsed: Duration,
+}
+
+/// Planner-side bookkeeping of one planned frame.
+#[derive(Clone, Debug)]
+struct FrameAux {
+    /// Drones by their position at this frame's time (the broad phase for this step).
+    grid: SpatialHash,
+    /// Drones active at this frame: lit, or moved during the step into it.
+    own: BitSet,
+    /// Drones active anywhere in this frame's planned subtree (including itself).
+    subtree: BitSet,
+}
+
+/// One logged change to a committed frame, undone when a trial fails.
+#[derive(Clone, Debug)]
+enum Undo {
+    Motion {
+        frame: FrameId,
+        drone: u32,
+        position: Vec3,
+        depart: f32,
+    },
+    Own {
+        frame: FrameId,
+        drone: u32,
+        was: bool,
+    },
+    Subtree {
+        frame: FrameId,
+        drone: u32,
+        was: bool,
+    },
+    /// An intent added to a frame.
+    Intent { frame: FrameId },
+}
+
+/// How far below a frame the planner looks for pixels that pre-positioned drones wait for.
+const LOOKAHEAD_TICKS: u64 = 8;
+
+/// Drones per conflict query a trial is charged for its set-up in the work budget: measured,
+/// a trial's fixed cost is about 0.25 µs per drone (1,000 drones: 0.25 ms; 16,000: 4 ms) and a
+/// query about 1 µs.
+const TRIAL_QUERIES_PER_DRONE: usize = 4;
+
+/// Most planned subtrees one call may send back for planning again.
+const MAX_REPLANS_PER_CALL: u32 = 512;
+
+/// Working drones per pixel under which, after losses, a frame may go short for good: with
+/// so few spares a complete frame is rarely found in time (at γ = 1.05 almost no gameplay
+/// plans, docs/experiments.md), so the show degrades instead of holding.
+const DEGRADED_BELOW_RATIO: f32 = 1.25;
+
+/// Trials in a row short of exactly the same pixels after which a frame is given up early.
+const FUTILE_TRIALS: u32 = 4;
+
+/// Idle drones in the way that one pixel's relocation may send back to parking (each push is
+/// another relocation to plan and check).
+const MAX_PUSHES_PER_PIXEL: u32 = 2;
+
+/// Why one trial failed.
+enum TrialFailure {
+    /// No sample can fix this (the frame tree itself is infeasible).
+    Fatal(PlanError),
+    /// These pixels found no drone this time.
+    Short(Vec<usize>),
+    /// An idle drone could not get out of a moving drone's way.
+    Boxed {
+        /// The drone in the way.
+        drone: u32,
+        /// Where it was.
+        at: Vec3,
+        /// The drone it could not escape.
+        by: u32,
+    },
+}
+
+/// A frame being planned: its formation, assignment and broad phase, before it is committed.
+struct Draft {
+    plan: FramePlan,
+    grid: SpatialHash,
+    own: BitSet,
+    /// Drones carrying a tracked pixel (fixed by the specification).
+    tracked: BitSet,
+    /// Drones given a hopping pixel by the forward search in this trial.
+    hopper: BitSet,
+    /// Drones lost mid-show: they take no pixel, and hold where they are or back out of the
+    /// display (see [`Spicomp::lost_exit_step`]).
+    lost: BitSet,
+    /// The frame's pixel positions, for keeping idle drones off pixels still to be served.
+    pixels: Vec<Vec3>,
+    pixel_grid: Arc<SpatialHash>,
+    /// Planned subtrees off the branch to plan again once this frame is committed (a
+    /// relocation changed a drone's state at their fork).
+    replan: Vec<FrameId>,
+    /// Sprite pixels let go because a lost drone boxes in the drone in their way: shown
+    /// short for this frame (reported) rather than the show holding.
+    short_by_loss: FxHashSet<usize>,
+    /// Drones whose move this step gives way to anything it conflicts with (they stop
+    /// instead): those flying on along a relocation planned in another branch, and lost drones
+    /// backing out of the display.
+    continuing: BitSet,
+    /// Where the frames just below this one need fresh drones (pixels no drone carries in):
+    /// an idle drone waiting there, pre-positioned, stays.
+    upcoming: Arc<Upcoming>,
+}
+
+/// Positions of pixels coming up that need fresh drones, with their broad phase.
+#[derive(Clone, Debug)]
+struct Upcoming {
+    grid: SpatialHash,
+    positions: Vec<Vec3>,
+}
+
+/// The SPICOMP planner, holding the contingency plan it maintains across calls.
+#[derive(Clone, Debug)]
+pub struct Spicomp {
+    limits: Limits,
+    params: PlannerParams,
+    step: f64,
+    drones: usize,
+    plan: ContingencyPlan,
+    aux: FxHashMap<FrameId, FrameAux>,
+    rng: ChaCha8Rng,
+    undo_log: Vec<Undo>,
+    /// Drones lost mid-show.
+    lost: BitSet,
+    /// Frames up to this tick may be planned short of pixels (after a drone loss).
+    short_until: Option<u64>,
+    /// How many more planned subtrees this call may send back for planning again.
+    replans_left: u32,
+    /// Relocations under way at a frame: in a child planned later, the drone flies on.
+    intents: FxHashMap<FrameId, Vec<Arc<Relocation>>>,
+    /// Conflict queries made in this call (for the work budget).
+    queries: Cell<u64>,
+}
+
+/// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
+/// Only the end of the opening hold may fall inside a step; every other corner is at a tick.
+#[derive(Clone, Debug)]
+struct Relocation {
+    drone: u32,
+    start: Vec3,
+    points: Vec<(f64, Vec3)>,
+    /// What the drone does in each planned subtree hanging off the branch after it starts
+    /// moving.
+    off_path: Vec<(FrameId, OffPath)>,
+}
+
+/// A relocating drone in a planned subtree that forks off the branch while it is under way.
+#[derive(Copy, Clone, Debug)]
+enum OffPath {
+    /// It flies the same relocation there too and waits at the target.
+    Follow,
+    /// It stops where it is at the fork and holds there.
+    HoldAt(Vec3),
+    /// The subtree is planned again, from the drone's state at the fork.
+    Replan,
+}
+
+impl Relocation {
+    fn at(&self, t: f64) -> Vec3 {
+        let p = &self.points;
+        if t <= p[0].0 {
+            return p[0].1;
+        }
+        let last = p[p.len() - 1];
+        if t >= last.0 {
+            return last.1;
+        }
+        let i = p.partition_point(|w| w.0 <= t);
+        let (a, b) = (p[i - 1], p[i]);
+        if a.1 == b.1 {
+            return a.1; // a hold: exactly still, so the step shows no phantom motion
+        }
+        let s = ((t - a.0) / (b.0 - a.0)) as f32;
+        a.1 + (b.1 - a.1) * s
+    }
+
+    /// The step from `t0` to `t0 + step` as a delayed straight move.
+    fn step_move(&self, t0: f64, step: f64) -> DelayedMove {
+        let from = self.at(t0);
+        let to = self.at(t0 + step);
+        // The drone holds still (before its first waypoint, or on a repeated position) until its
+        // first moving segment: that hold, if it ends inside the step, is the start delay.
+        let moving_from = self
+            .points
+            .windows(2)
+            .find(|w| w[1].0 > t0 + 1e-9 && w[0].1 != w[1].1)
+            .map_or(t0, |w| w[0].0);
+        let delay = if from == to {
+            0.0
+        } else {
+            (moving_from - t0).clamp(0.0, step) as f32
+        };
+        DelayedMove { from, to, delay }
+    }
+}
+
+/// Builds waypoints from `(time, position)` pairs, dropping repeated times.
+fn waypoints(points: &[(f64, Vec3)]) -> Vec<(f64, Vec3)> {
+    let mut out: Vec<(f64, Vec3)> = Vec::with_capacity(points.len());
+    for &(t, p) in points {
+        match out.last_mut() {
+            Some(last) if (t - last.0).abs() < 1e-9 => last.1 = p,
+            Some(last) if t < last.0 => return Vec::new(),
+            _ => out.push((t, p)),
+        }
+    }
+    out
+}
+
+impl Spicomp {
+    /// A planner for `tree` whose root is shown by `root_plan` (the initial formation `S_0`).
+    pub fn new(
+        tree: &FrameTree,
+        root_plan: FramePlan,
+        limits: Limits,
+        params: PlannerParams,
+    ) -> Spicomp {
+        let drones = root_plan.drone_count();
+        let rng = ChaCha8Rng::seed_from_u64(params.seed);
+        let mut planner = Spicomp {
+            limits,
+            step: tree.step(),
+            drones,
+            plan: ContingencyPlan::new(),
+            aux: FxHashMap::default(),
+            rng,
+            undo_log: Vec::new(),
+            lost: BitSet::new(drones),
+            short_until: None,
+            replans_left: 0,
+            intents: FxHashMap::default(),
+            queries: Cell::new(0),
+            params,
+        };
+        let root = tree.root();
+        let aux = planner.aux_for(&root_plan, None);
+        planner.plan.insert(root, root_plan);
+        planner.aux.insert(root, aux);
+        planner
+    }
+
+    /// The limits planned under.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &PlannerParams {
+        &self.params
+    }
+
+    /// Changes the parameters (e.g. the time budget) for later calls.
+    pub fn set_params(&mut self, params: PlannerParams) {
+        self.params = params;
+    }
+
+    /// Number of drones.
+    pub fn drone_count(&self) -> usize {
+        self.drones
+    }
+
+    /// The contingency plan: a [`FramePlan`] for every planned frame.
+    pub fn contingency_plan(&self) -> &ContingencyPlan {
+        &self.plan
+    }
+
+    /// The plan of one frame, if planned.
+    pub fn frame_plan(&self, frame: FrameId) -> Option<&FramePlan> {
+        self.plan.get(frame)
+    }
+
+    /// Sets the plan of `frame` directly (the controller uses this for a frame it holds still:
+    /// a copy of the root shown by the same formation).
+    pub fn set_frame_plan(&mut self, frame: FrameId, plan: FramePlan) {
+        let aux = self.aux_for(&plan, None);
+        self.plan.insert(frame, plan);
+        self.aux.insert(frame, aux);
+    }
+
+    /// Lets frames up to tick `tick` be planned short of the pixels no drone can serve, so the
+    /// show goes on degraded instead of holding (the controller uses this when it has held
+    /// too long). Such frames are reported; they never compromise safety.
+    pub fn allow_short_until(&mut self, tick: u64) {
+        self.short_until = Some(self.short_until.map_or(tick, |s| s.max(tick)));
+    }
+
+    /// Whether drone `d` has been lost.
+    pub fn is_lost(&self, d: u32) -> bool {
+        (d as usize) < self.drones && self.lost.get(d as usize)
+    }
+
+    /// Drops the plans of frames removed from the tree (Algorithm 1, lines 11 and 13).
+    pub fn forget(&mut self, removed: &[FrameId]) {
+        for &f in removed {
+            self.plan.remove(f);
+            self.aux.remove(&f);
+            self.intents.remove(&f);
+        }
+    }
+
+    /// Drops the plan of a frame and everything planned below it, so the next call re-plans
+    /// them (the controller uses this when a planned step fails verification).
+    pub fn unplan_subtree(&mut self, tree: &FrameTree, frame: FrameId) {
+        if frame == tree.root() {
+            return;
+        }
+        let mut stack = vec![frame];
+        while let Some(f) = stack.pop() {
+            self.plan.remove(f);
+            self.aux.remove(&f);
+            self.intents.remove(&f);
+            stack.extend(tree.live_children(f));
+        }
+    }
+
+    /// Builds the broad phase and activity bits of a frame plan.
+    fn aux_for(&self, plan: &FramePlan, parent: Option<&FramePlan>) -> FrameAux {
+        let mut grid = SpatialHash::new(self.query_radius());
+        let mut own = BitSet::new(self.drones);
+        for (i, &p) in plan.positions.iter().enumerate() {
+            grid.insert(p, i as u32);
+            let moved = parent.is_some_and(|pp| pp.positions[i] != p);
+            if moved || plan.pixel_of[i] != NO_PIXEL {
+                own.set(i, true);
+            }
+        }
+        FrameAux {
+            grid,
+            subtree: own.clone(),
+            own,
+        }
+    }
+
+    /// The display's unit normal, pointing back towards the transit and parking planes (zero
+    /// without a transit plane).
+    fn display_normal(&self) -> Vec3 {
+        self.params
+            .transit
+            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero())
+    }
+
+    fn clearance(&self) -> f32 {
+        self.limits.safe_distance + self.params.clearance_margin
+    }
+
+    /// How far apart two drones' end positions can be and still conflict within one step.
+    fn query_radius(&self) -> f32 {
+        self.clearance() + 2.0 * self.limits.reach(self.step)
+    }
+
+    fn hold(&self) -> f64 {
+        self.params.hold_fraction as f64 * self.step
+    }
+}
+
+/// Whether two moves in one step surely keep `clearance` apart, by a cheap bound: each drone
+/// stays within its move's length of where it starts, so starts farther apart than both
+/// lengths plus the clearance cannot conflict. Most neighbours pass, and skip the exact test.
+fn surely_clear(a: &DelayedMove, b: &DelayedMove, clearance: f32) -> bool {
+    a.from.distance(b.from) - a.from.distance(a.to) - b.from.distance(b.to) >= clearance
+}
+
+/// Whether two moves are the same rigid translation over the step.
+fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
+    a.delay == b.delay && ((a.to - a.from) - (b.to - b.from)).length_squared() < 1e-10
+}
+
+/// Samples one candidate with probability proportional to `1 / (D + ε)`.
+fn sample_weighted(
+    rng: &mut ChaCha8Rng,
+    candidates: &[(u32, f32)],
+    epsilon: f32,
+) -> Option<(u32, f32)> {
+    if candidates.is_empty() {
+        return None;
+    }
+    let total: f64 = candidates
+        .iter()
+        .map(|&(_, d)| 1.0 / (d as f64 + epsilon as f64))
+        .sum();
+    let mut x = rng.random::<f64>() * total;
+    for &(u, d) in candidates {
+        x -= 1.0 / (d as f64 + epsilon as f64);
+        if x <= 0.0 {
+            return Some((u, d));
+        }
+    }
+    candidates.last().copied()
+}

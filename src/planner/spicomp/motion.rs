@@ -1,0 +1,372 @@
+//! The motion planner for one hidden drone: the candidate paths of a relocation, their
+//! safety on the branch and in the subtrees hanging off it, writing them into the plan,
+//! and relocations under way carried on into frames planned later.
+
+use super::*;
+
+impl Spicomp {
+    /// Drones relocating at the parent fly on along their relocation (planned in another
+    /// branch before this frame existed), and show a pixel of this frame waiting where they
+    /// arrive. Conflicts are resolved with the rest of the draft.
+    pub(super) fn continue_relocations(
+        &self,
+        tree: &FrameTree,
+        parent: FrameId,
+        draft: &mut Draft,
+    ) {
+        let Some(intents) = self.intents.get(&parent) else {
+            return;
+        };
+        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        let t_parent = tree.time(parent);
+        for r in intents {
+            let i = r.drone as usize;
+            let on_course = r.at(t_parent).distance(parent_positions[i]) < 1e-4;
+            if !on_course || !draft.is_free(i, parent_positions) {
+                continue;
+            }
+            let mv = r.step_move(t_parent, self.step);
+            if mv.to != parent_positions[i] {
+                draft.move_to(i, mv.to, mv.delay, parent_positions);
+                draft.own.set(i, true);
+                draft.continuing.set(i, true);
+            }
+            if let Some(pixel) = draft.open_pixel_at(mv.to) {
+                draft.plan.assign(pixel, i);
+                draft.own.set(i, true);
+            }
+        }
+    }
+
+    /// Tries relocation paths — through the transit plane (out of the parking or display
+    /// plane along its normal, across, and in along the normal), then straight lines (even
+    /// speed, late departure, early arrival) — and returns the first that is safe on the branch
+    /// and in the branches it touches.
+    pub(super) fn find_relocation(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &Draft,
+        drone: u32,
+        from_index: usize,
+        start: Vec3,
+        ready: f64,
+        target: Vec3,
+        blocker: &mut Option<(u32, usize)>,
+    ) -> Option<Relocation> {
+        let t_frame = tree.time(frame);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let per_tick = vmax * self.step;
+        let next_tick = |t: f64| self.next_tick(times[from_index], t);
+        let mut candidates: Vec<Vec<(f64, Vec3)>> = Vec::new();
+        let lanes = self.params.transit.map_or(0, |t| t.lanes);
+        for lane in 0..lanes {
+            let transit = self.params.transit.expect("lanes imply a transit plane");
+            let n = transit.normal.normalize_or_zero();
+            let offset = transit.offset + lane as f32 * transit.lane_spacing;
+            let onto = |p: Vec3| p + n * (offset - p.dot(n));
+            let (a_foot, c_foot) = (onto(start), onto(target));
+            let ticks = |d: f32| (d as f64 / per_tick - 1e-9).ceil().max(0.0);
+            let (na, nc) = (
+                ticks(a_foot.distance(start)),
+                ticks(target.distance(c_foot)),
+            );
+            let across = c_foot - a_foot;
+            let toward = across.normalize_or_zero();
+            // The legs out of and into the planes round up to whole ticks; the slack carries
+            // the drone part of the way across ("diagonal"), or none of it ("square").
+            let slack = |legs: f64, depth: f32| {
+                let length = legs * per_tick;
+                ((length * length) as f32 - depth * depth).max(0.0).sqrt() * 0.95
+            };
+            let lateral = across.length();
+            let la = slack(na, a_foot.distance(start)).min(lateral / 2.0);
+            let lc = slack(nc, target.distance(c_foot)).min(lateral / 2.0);
+            for (shift_a, shift_c) in [(la, lc), (0.0, 0.0)] {
+                let a_end = a_foot + toward * shift_a;
+                let c_start = c_foot - toward * shift_c;
+                let nb = ticks(c_start.distance(a_end));
+                let depart_late = t_frame - (na + nb + nc) * self.step;
+                let depart_early = next_tick(ready);
+                if depart_early > depart_late + 1e-9 {
+                    continue;
+                }
+                // Like the paper's start delays: leave as late as possible, or earlier by whole
+                // ticks, so crossing traffic in the transit plane can be avoided in time.
+                let spare = ((depart_late - depart_early) / self.step).round() as u32;
+                let shifts = [0, 1, 2, spare / 2, spare];
+                let mut tried = Vec::new();
+                for shift in shifts.into_iter().filter(|&k| k <= spare) {
+                    if tried.contains(&shift) {
+                        continue;
+                    }
+                    tried.push(shift);
+                    let depart = depart_late - shift as f64 * self.step;
+                    let t_a = depart + na * self.step;
+                    let t_b = t_a + nb * self.step;
+                    // Leaving early, the drone comes in at once and waits at the pixel, dark
+                    // (pre-positioned), rather than blocking the transit plane.
+                    candidates.push(waypoints(&[
+                        (ready, start),
+                        (depart, start),
+                        (t_a, a_end),
+                        (t_b, c_start),
+                        (t_b + nc * self.step, target),
+                        (t_frame, target),
+                    ]));
+                }
+            }
+        }
+        let flight = start.distance(target) as f64 / vmax;
+        let straight = [
+            (ready, t_frame),
+            ((t_frame - flight).max(ready), t_frame),
+            (ready, next_tick(ready + flight).min(t_frame).max(ready)),
+        ];
+        for (depart, arrive) in straight {
+            candidates.push(waypoints(&[
+                (ready, start),
+                (depart, start),
+                (arrive, target),
+                (t_frame, target),
+            ]));
+        }
+        candidates
+            .into_iter()
+            .filter(|points| points.len() >= 2)
+            .map(|points| Relocation {
+                drone,
+                start,
+                points,
+                off_path: Vec::new(),
+            })
+            .find_map(|mut r| {
+                r.off_path = self
+                    .relocation_is_safe(tree, frame, path, times, draft, from_index, &r, blocker)?;
+                Some(r)
+            })
+    }
+
+    /// The safe modes in the subtrees off the branch if `r` is safe; where a drone standing
+    /// idle is in its way, the first such drone is kept in `blocker` (with the path index of
+    /// the step).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn relocation_is_safe(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &Draft,
+        from_index: usize,
+        r: &Relocation,
+        blocker: &mut Option<(u32, usize)>,
+    ) -> Option<Vec<(FrameId, OffPath)>> {
+        let step = self.step;
+        // Steps along the branch, into path frames after the earliest free one.
+        for j in from_index + 1..path.len() {
+            let g = path[j];
+            let mv = r.step_move(times[j - 1], step);
+            if mv.speed(step as f32) > self.limits.max_speed {
+                return None;
+            }
+            let parent_positions = &self.plan.get(path[j - 1]).expect("planned").positions;
+            let plan_g = self.plan.get(g).expect("planned");
+            if let Some(u) =
+                self.first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
+            {
+                let idle = plan_g.positions[u as usize] == parent_positions[u as usize]
+                    && plan_g.pixel_of[u as usize] == NO_PIXEL;
+                if idle {
+                    blocker.get_or_insert((u, j));
+                }
+                return None;
+            }
+        }
+        // The last step, into the frame being planned.
+        let parent_positions = &self
+            .plan
+            .get(*path.last().expect("parent"))
+            .expect("planned")
+            .positions;
+        let last = r.step_move(times[path.len() - 1], step);
+        if last.speed(step as f32) > self.limits.max_speed {
+            return None;
+        }
+        if let Some(u) =
+            self.first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
+        {
+            if draft.is_free(u as usize, parent_positions) {
+                blocker.get_or_insert((u, path.len()));
+            }
+            return None;
+        }
+        // Subtrees hanging off the path after the earliest free frame: the drone was idle
+        // there. It flies the same relocation in them too and then waits at the target, where
+        // those branches often need a drone as well (the same pixel in a sibling branch); or,
+        // where that is not safe, it stops at the fork and holds there.
+        let mut modes = Vec::new();
+        for (j, root) in self.off_path_roots(tree, frame, path, from_index) {
+            let frames = self.planned_subtree(tree, root);
+            let idle = |g: FrameId| {
+                let parent_of_g = tree.node(g).parent().expect("off-path frames have parents");
+                let before = &self.plan.get(parent_of_g).expect("planned").positions;
+                let plan_g = self.plan.get(g).expect("planned");
+                plan_g.positions[r.drone as usize] == r.start && before[r.drone as usize] == r.start
+            };
+            if !frames.iter().all(|&g| idle(g)) {
+                return None;
+            }
+            let relocation_safe = frames.iter().all(|&g| {
+                let mv = r.step_move(tree.time(g) - step, step);
+                self.safe_in_frame(tree, g, r.drone, &mv)
+            });
+            if relocation_safe {
+                modes.push((root, OffPath::Follow));
+                continue;
+            }
+            let fork = r.at(times[j]);
+            let hold = DelayedMove {
+                from: fork,
+                to: fork,
+                delay: 0.0,
+            };
+            // Only parked or at the target: a drone stopped between the planes would block
+            // the transit traffic of that subtree for good.
+            let target = r.points.last().expect("relocations have points").1;
+            let at_rest = fork == r.start || fork == target;
+            if at_rest
+                && frames
+                    .iter()
+                    .all(|&g| self.safe_in_frame(tree, g, r.drone, &hold))
+            {
+                modes.push((root, OffPath::HoldAt(fork)));
+            } else if self.may_replan(tree, root, draft) {
+                modes.push((root, OffPath::Replan));
+            } else {
+                return None;
+            }
+        }
+        Some(modes)
+    }
+
+    /// Whether `mv`, drone `v`'s motion in the step into planned frame `g`, keeps clear of
+    /// every other drone's motion in that step.
+    pub(super) fn safe_in_frame(
+        &self,
+        tree: &FrameTree,
+        g: FrameId,
+        v: u32,
+        mv: &DelayedMove,
+    ) -> bool {
+        let parent = tree
+            .node(g)
+            .parent()
+            .expect("planned frames below the root");
+        let parent_positions = &self.plan.get(parent).expect("planned").positions;
+        let plan_g = self.plan.get(g).expect("planned");
+        self.first_conflict(parent_positions, plan_g, &self.aux[&g].grid, v, mv)
+            .is_none()
+    }
+
+    /// The planned children of path frames after `from_index` that are not on the path (with
+    /// the path index they hang off).
+    pub(super) fn off_path_roots(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        from_index: usize,
+    ) -> Vec<(usize, FrameId)> {
+        let mut roots = Vec::new();
+        for j in from_index + 1..path.len() {
+            let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
+            roots.extend(
+                tree.live_children(path[j])
+                    .filter(|&c| c != next_on_path && self.plan.contains(c))
+                    .map(|c| (j, c)),
+            );
+        }
+        roots
+    }
+
+    /// The planned frames of the subtree under `root` (itself included).
+    pub(super) fn planned_subtree(&self, tree: &FrameTree, root: FrameId) -> Vec<FrameId> {
+        let mut out = Vec::new();
+        let mut stack = vec![root];
+        while let Some(g) = stack.pop() {
+            out.push(g);
+            stack.extend(tree.live_children(g).filter(|&c| self.plan.contains(c)));
+        }
+        out
+    }
+
+    pub(super) fn apply_relocation(
+        &mut self,
+        tree: &FrameTree,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &mut Draft,
+        from_index: usize,
+        r: &Relocation,
+        pixel: Option<usize>,
+    ) {
+        let i = r.drone as usize;
+        let intent = Arc::new(r.clone());
+        let arrival = r.points.last().expect("relocations have points").0;
+        for j in from_index + 1..path.len() {
+            self.add_intent(path[j], &intent);
+            let mv = r.step_move(times[j - 1], self.step);
+            let moved = mv.from != mv.to;
+            self.write_motion(path[j], r.drone, mv.to, mv.delay);
+            if moved {
+                self.mark_active(tree, path[j], r.drone);
+            }
+        }
+        let mut shared = Vec::new();
+        for &(root, mode) in &r.off_path {
+            if let OffPath::Replan = mode {
+                draft.replan.push(root);
+                continue;
+            }
+            for g in self.planned_subtree(tree, root) {
+                if matches!(mode, OffPath::Follow) && tree.time(g) < arrival - 1e-9 {
+                    self.add_intent(g, &intent);
+                }
+                let mv = match mode {
+                    OffPath::HoldAt(at) => DelayedMove {
+                        from: at,
+                        to: at,
+                        delay: 0.0,
+                    },
+                    _ => r.step_move(tree.time(g) - self.step, self.step),
+                };
+                shared.push((g, mv));
+            }
+        }
+        for (g, mv) in shared {
+            self.write_motion(g, r.drone, mv.to, mv.delay);
+            if mv.from != mv.to {
+                self.mark_active(tree, g, r.drone);
+            }
+        }
+        let parent_positions = &self
+            .plan
+            .get(*path.last().expect("parent"))
+            .expect("planned")
+            .positions;
+        let last = r.step_move(times[path.len() - 1], self.step);
+        draft.move_to(i, last.to, last.delay, parent_positions);
+        if let Some(pixel) = pixel {
+            draft.plan.assign(pixel, i);
+        }
+        draft.own.set(i, true);
+    }
+
+    /// The first tick at or after `t`, counting whole steps from the tick `origin`.
+    pub(super) fn next_tick(&self, origin: f64, t: f64) -> f64 {
+        origin + ((t - origin) / self.step - 1e-9).ceil() * self.step
+    }
+}

@@ -1,0 +1,401 @@
+//! The search driver: depth-first over the unplanned frames, trials per frame, backtracking
+//! to the parent, the budgets, and the report of a frame that could not be planned.
+
+use super::*;
+
+impl Spicomp {
+    /// Plans every frame of `tree` that has no plan yet. Frames already planned keep their
+    /// plans. On failure the frames planned so far are kept (they are complete and safe) and the
+    /// error says which frame could not be planned and why.
+    pub fn plan(&mut self, tree: &FrameTree) -> Result<PlanReport, PlanError> {
+        let start = Instant::now();
+        if !self.plan.contains(tree.root()) {
+            return Err(PlanError::NoRootPlan);
+        }
+        self.aux.retain(|&f, _| tree.contains(f));
+        self.refresh_subtree_bits(tree);
+        let mut report = PlanReport::default();
+        self.replans_left = MAX_REPLANS_PER_CALL;
+        self.queries.set(0);
+        let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
+        let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
+        // Frames given up on in this call: their subtrees wait for the next call, while the rest
+        // of the tree is still planned.
+        let mut given_up: FxHashSet<FrameId> = FxHashSet::default();
+        let mut first_error = None;
+        while let Some(frame) = self.next_unplanned(tree, &given_up) {
+            if let Some(budget) = self.params.time_budget
+                && start.elapsed() > budget
+            {
+                return Err(PlanError::OutOfTime {
+                    budget_ms: budget.as_secs_f64() * 1e3,
+                    unplanned: self.unplanned(tree),
+                });
+            }
+            self.check_budgets(tree, &report)?;
+            match self.plan_frame(tree, frame, &mut report, start) {
+                Ok(()) => {
+                    planned_here.insert(frame);
+                    report.planned_frames += 1;
+                }
+                Err(
+                    error @ (PlanError::OutOfTime { .. }
+                    | PlanError::OutOfTrials { .. }
+                    | PlanError::OutOfWork { .. }),
+                ) => {
+                    return Err(error);
+                }
+                Err(error) => {
+                    let target = self.backtrack_target(tree, frame, &planned_here, &backtracked);
+                    match target {
+                        Some(target) if report.backtracks < self.params.max_backtracks => {
+                            report.backtracks += 1;
+                            *backtracked.entry(target).or_default() += 1;
+                            self.unplan_subtree(tree, target);
+                            self.refresh_subtree_bits(tree);
+                        }
+                        _ => {
+                            given_up.insert(frame);
+                            first_error.get_or_insert(error);
+                        }
+                    }
+                }
+            }
+        }
+        report.elapsed = start.elapsed();
+        match first_error {
+            Some(error) => Err(error),
+            None => Ok(report),
+        }
+    }
+
+    /// Stops the call once it has made [`PlannerParams::trial_budget`] trials or
+    /// [`PlannerParams::work_budget`] conflict queries.
+    pub(super) fn check_budgets(
+        &self,
+        tree: &FrameTree,
+        report: &PlanReport,
+    ) -> Result<(), PlanError> {
+        if let Some(budget) = self.params.trial_budget
+            && report.trials >= budget
+        {
+            return Err(PlanError::OutOfTrials {
+                budget,
+                unplanned: self.unplanned(tree),
+            });
+        }
+        match self.params.work_budget {
+            Some(budget) if self.queries.get() >= budget => Err(PlanError::OutOfWork {
+                budget,
+                unplanned: self.unplanned(tree),
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// The first unplanned frame in depth-first order outside the subtrees given up on.
+    pub(super) fn next_unplanned(
+        &self,
+        tree: &FrameTree,
+        given_up: &FxHashSet<FrameId>,
+    ) -> Option<FrameId> {
+        let mut stack = vec![tree.root()];
+        while let Some(f) = stack.pop() {
+            if given_up.contains(&f) {
+                continue;
+            }
+            if !self.plan.contains(f) {
+                return Some(f);
+            }
+            let children: Vec<FrameId> = tree.live_children(f).collect();
+            stack.extend(children.into_iter().rev());
+        }
+        None
+    }
+
+    /// Frames of `tree` without a plan.
+    pub fn unplanned(&self, tree: &FrameTree) -> usize {
+        tree.depth_first()
+            .into_iter()
+            .filter(|&f| !self.plan.contains(f))
+            .count()
+    }
+
+    /// The ancestor to re-plan after `frame` failed: its parent, or higher once the parent has
+    /// been re-planned a few times; only frames planned in this call qualify.
+    pub(super) fn backtrack_target(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        planned_here: &FxHashSet<FrameId>,
+        backtracked: &FxHashMap<FrameId, u32>,
+    ) -> Option<FrameId> {
+        const TRIES_PER_ANCESTOR: u32 = 3;
+        let mut target = tree.node(frame).parent()?;
+        loop {
+            if !planned_here.contains(&target) || target == tree.root() {
+                return None;
+            }
+            if backtracked.get(&target).copied().unwrap_or(0) < TRIES_PER_ANCESTOR {
+                return Some(target);
+            }
+            target = tree.node(target).parent()?;
+        }
+    }
+
+    /// Recomputes every frame's subtree activity from the frames' own activity.
+    pub(super) fn refresh_subtree_bits(&mut self, tree: &FrameTree) {
+        let order = tree.depth_first();
+        for &f in order.iter().rev() {
+            let Some(aux) = self.aux.get(&f) else {
+                continue;
+            };
+            let mut subtree = aux.own.clone();
+            for c in tree.live_children(f) {
+                if let Some(child) = self.aux.get(&c) {
+                    subtree.union_with(&child.subtree);
+                }
+            }
+            self.aux.get_mut(&f).expect("present").subtree = subtree;
+        }
+    }
+
+    pub(super) fn plan_frame(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        report: &mut PlanReport,
+        start: Instant,
+    ) -> Result<(), PlanError> {
+        let node = tree.get(frame)?;
+        let parent = node.parent().ok_or(PlanError::NoRootPlan)?;
+        if node.frame.len() > self.drones {
+            return Err(PlanError::TooFewDrones {
+                tick: node.tick,
+                pixels: node.frame.len(),
+                drones: self.drones,
+            });
+        }
+        let path = tree.path_from_root(parent);
+        // The same for every trial, so built once: what is coming below, and where this
+        // frame's pixels are.
+        let upcoming = Arc::new(self.upcoming_hops(tree, frame));
+        let pixel_grid = Arc::new({
+            let mut g = SpatialHash::new(self.clearance());
+            for (i, p) in node.frame.pixels().iter().enumerate() {
+                g.insert(p.position, i as u32);
+            }
+            g
+        });
+        let mut last_short = Vec::new();
+        let mut repeats = 0;
+        let mut last_boxed = None;
+        // Once losses have left too few spare drones to plan complete frames, the show goes
+        // on degraded rather than holding for good.
+        let lost = self.lost.count_ones();
+        let working = (self.drones - lost) as f32;
+        let may_be_short = self.short_until.is_some_and(|t| node.tick <= t)
+            || (lost > 0 && working < DEGRADED_BELOW_RATIO * node.frame.len() as f32);
+        for trial in 1..=self.params.trial_max {
+            // After a drone loss, a frame may go short rather than hold the show (second try on).
+            let accept_short = may_be_short && trial >= 2;
+            report.trials += 1;
+            // A trial's own set-up (the draft's copies of the swarm's state, the passes over
+            // every drone) costs about a quarter of a conflict query per drone.
+            self.queries
+                .set(self.queries.get() + (self.drones / TRIAL_QUERIES_PER_DRONE) as u64);
+            let savepoint = self.undo_log.len();
+            let counts = (
+                report.forward_assignments,
+                report.relocations,
+                report.dodges,
+            );
+            match self.try_frame(
+                tree,
+                frame,
+                &path,
+                report,
+                accept_short,
+                (&upcoming, &pixel_grid),
+            ) {
+                Ok(draft) => {
+                    report.replans += self.commit(tree, frame, &path, draft);
+                    self.undo_log.clear();
+                    return Ok(());
+                }
+                Err(failure) => {
+                    self.rollback(savepoint);
+                    (
+                        report.forward_assignments,
+                        report.relocations,
+                        report.dodges,
+                    ) = counts;
+                    match failure {
+                        TrialFailure::Fatal(e) => return Err(e),
+                        TrialFailure::Short(short) => {
+                            repeats = if short == last_short { repeats + 1 } else { 1 };
+                            last_short = short;
+                        }
+                        TrialFailure::Boxed { drone, at, by } => last_boxed = Some((drone, at, by)),
+                    }
+                }
+            }
+            if let Some(budget) = self.params.time_budget
+                && start.elapsed() > budget
+            {
+                return Err(PlanError::OutOfTime {
+                    budget_ms: budget.as_secs_f64() * 1e3,
+                    unplanned: self.unplanned(tree),
+                });
+            }
+            self.check_budgets(tree, report)?;
+            // The same pixels short trial after trial: fresh samples are not what is missing
+            // (no free drone can reach them in time), so the time goes to other frames.
+            if repeats >= FUTILE_TRIALS {
+                break;
+            }
+        }
+        match last_boxed {
+            Some((drone, at, by)) if last_short.is_empty() => Err(PlanError::Boxed {
+                tick: node.tick,
+                drone,
+                position: at,
+                by,
+                trials: self.params.trial_max,
+            }),
+            _ => Err(self.unreachable_error(tree, frame, &path, &last_short)),
+        }
+    }
+
+    pub(super) fn try_frame(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        report: &mut PlanReport,
+        accept_short: bool,
+        (upcoming, pixel_grid): (&Arc<Upcoming>, &Arc<SpatialHash>),
+    ) -> Result<Draft, TrialFailure> {
+        let parent = *path.last().expect("path ends at the parent");
+        let node = tree.node(frame);
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let mut draft = Draft {
+            plan: FramePlan::holding(parent_plan.positions.clone(), node.frame.len()),
+            grid: self.aux[&parent].grid.clone(),
+            own: BitSet::new(self.drones),
+            tracked: BitSet::new(self.drones),
+            hopper: BitSet::new(self.drones),
+            lost: self.lost.clone(),
+            pixels: node.frame.pixels().iter().map(|p| p.position).collect(),
+            pixel_grid: Arc::clone(pixel_grid),
+            replan: Vec::new(),
+            short_by_loss: FxHashSet::default(),
+            continuing: BitSet::new(self.drones),
+            upcoming: Arc::clone(upcoming),
+        };
+        self.place_tracked(tree, frame, parent, &mut draft)?;
+        self.back_out_lost(&parent_plan.positions, &mut draft);
+        self.continue_relocations(tree, parent, &mut draft);
+        self.retreat_idle(parent, &mut draft, true);
+        // Pixels a lost drone hovers on cannot be shown by any other drone: they go short (and
+        // are reported) instead of the show holding for ever on a frame that never changes.
+        let blocked = self.blocked_by_lost(&draft);
+        let open = |draft: &Draft| -> Vec<usize> {
+            draft
+                .plan
+                .unassigned_pixels()
+                .filter(|p| !blocked.contains(p) && !draft.short_by_loss.contains(p))
+                .collect()
+        };
+        let mut pending: Vec<usize> = open(&draft);
+        let mut excluded: FxHashSet<(usize, u32)> = FxHashSet::default();
+        const ROUNDS: usize = 4;
+        for round in 0..ROUNDS {
+            report.forward_assignments +=
+                self.forward_assign(tree, frame, parent, &mut draft, &pending, &excluded);
+            let freed = self.resolve_conflicts(
+                tree,
+                frame,
+                path,
+                &mut draft,
+                &mut excluded,
+                report,
+                accept_short,
+            )?;
+            pending = open(&draft);
+            if freed == 0 || round + 1 == ROUNDS {
+                break;
+            }
+        }
+        if !pending.is_empty() && self.params.backward_search {
+            report.dodges += self.clear_pixels(tree, frame, parent, &mut draft, &pending);
+            report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
+            pending = open(&draft);
+        }
+        if !self.params.backward_search {
+            report.steered += self.steer_hidden(parent, &mut draft);
+        }
+        // Drones still idle go back to parking only now, so a drone on its way back can still
+        // serve a pixel that reappears where it is.
+        self.retreat_idle(parent, &mut draft, false);
+        if pending.is_empty() || accept_short {
+            Ok(draft)
+        } else {
+            Err(TrialFailure::Short(pending))
+        }
+    }
+
+    /// Builds the failure report for a frame that stayed short: which pixel, and the dark drone
+    /// that could be there first (how far, and when).
+    pub(super) fn unreachable_error(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        short: &[usize],
+    ) -> PlanError {
+        let node = tree.node(frame);
+        let t_frame = tree.time(frame);
+        let pixel = short.first().copied().unwrap_or(0);
+        let position = node
+            .frame
+            .pixels()
+            .get(pixel)
+            .map_or(Vec3::ZERO, |p| p.position);
+        let earliest = self.earliest_free(tree, frame, path);
+        let parent_plan = self
+            .plan
+            .get(*path.last().expect("path"))
+            .expect("path planned");
+        // The dark drone that could be there first (its distance, and when it would arrive).
+        let mut nearest = (f32::INFINITY, f64::INFINITY);
+        for (i, &e) in earliest.iter().enumerate() {
+            if parent_plan.pixel_of[i] != NO_PIXEL || self.lost.get(i) {
+                continue;
+            }
+            let j = if self.params.backward_search {
+                e as usize
+            } else {
+                path.len() - 1
+            };
+            let plan_j = self.plan.get(path[j]).expect("path planned");
+            let d = plan_j.positions[i].distance(position);
+            let ready = tree.time(path[j]) + self.hold_after(plan_j, i);
+            let arrival = ready + d as f64 / self.limits.max_speed as f64;
+            if arrival < nearest.1 {
+                nearest = (d, arrival);
+            }
+        }
+        PlanError::Unreachable {
+            frame,
+            tick: node.tick,
+            time: t_frame,
+            short: short.len(),
+            pixel,
+            position,
+            nearest_distance: nearest.0,
+            nearest_arrival: nearest.1,
+            trials: self.params.trial_max,
+        }
+    }
+}

@@ -1,0 +1,170 @@
+//! The frame store's edits: rewriting a drone's motion in a committed frame, activity bits,
+//! the undo log a failed trial rolls back, and committing a drafted frame.
+
+use super::*;
+
+impl Spicomp {
+    /// Records that `r` is under way at `frame` (logged, so a failed trial takes it back).
+    pub(super) fn add_intent(&mut self, frame: FrameId, r: &Arc<Relocation>) {
+        self.intents.entry(frame).or_default().push(r.clone());
+        self.undo_log.push(Undo::Intent { frame });
+    }
+
+    /// Rewrites one drone's motion into a committed frame, logging the old one.
+    pub(super) fn write_motion(&mut self, frame: FrameId, drone: u32, position: Vec3, depart: f32) {
+        let plan = self.plan.get_mut(frame).expect("planned");
+        let i = drone as usize;
+        let (old_position, old_depart) = (plan.positions[i], plan.depart[i]);
+        if old_position == position && old_depart == depart {
+            return;
+        }
+        plan.positions[i] = position;
+        plan.depart[i] = depart;
+        let aux = self.aux.get_mut(&frame).expect("aux of planned frame");
+        aux.grid.remove(old_position, drone);
+        aux.grid.insert(position, drone);
+        self.undo_log.push(Undo::Motion {
+            frame,
+            drone,
+            position: old_position,
+            depart: old_depart,
+        });
+    }
+
+    /// Marks a drone active at `frame`, and in the subtrees of all its ancestors.
+    pub(super) fn mark_active(&mut self, tree: &FrameTree, frame: FrameId, drone: u32) {
+        let i = drone as usize;
+        let aux = self.aux.get_mut(&frame).expect("aux");
+        if !aux.own.get(i) {
+            aux.own.set(i, true);
+            self.undo_log.push(Undo::Own {
+                frame,
+                drone,
+                was: false,
+            });
+        }
+        let mut cur = Some(frame);
+        while let Some(f) = cur {
+            let aux = self.aux.get_mut(&f).expect("aux");
+            if aux.subtree.get(i) {
+                break; // ancestors already have it
+            }
+            aux.subtree.set(i, true);
+            self.undo_log.push(Undo::Subtree {
+                frame: f,
+                drone,
+                was: false,
+            });
+            cur = tree.node(f).parent();
+        }
+    }
+
+    pub(super) fn rollback(&mut self, savepoint: usize) {
+        while self.undo_log.len() > savepoint {
+            match self.undo_log.pop().expect("non-empty") {
+                Undo::Motion {
+                    frame,
+                    drone,
+                    position,
+                    depart,
+                } => {
+                    let plan = self.plan.get_mut(frame).expect("planned");
+                    let i = drone as usize;
+                    let now = plan.positions[i];
+                    plan.positions[i] = position;
+                    plan.depart[i] = depart;
+                    let aux = self.aux.get_mut(&frame).expect("aux");
+                    aux.grid.remove(now, drone);
+                    aux.grid.insert(position, drone);
+                }
+                Undo::Own { frame, drone, was } => self
+                    .aux
+                    .get_mut(&frame)
+                    .expect("aux")
+                    .own
+                    .set(drone as usize, was),
+                Undo::Subtree { frame, drone, was } => self
+                    .aux
+                    .get_mut(&frame)
+                    .expect("aux")
+                    .subtree
+                    .set(drone as usize, was),
+                Undo::Intent { frame } => {
+                    if let Some(list) = self.intents.get_mut(&frame) {
+                        list.pop();
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether the planned subtree under `root` may be sent back for planning again: not one
+    /// about to be flown, and only so many per call (two branches could otherwise keep
+    /// undoing each other).
+    pub(super) fn may_replan(&self, tree: &FrameTree, root: FrameId, draft: &Draft) -> bool {
+        let soonest = tree.node(tree.root()).tick + 3;
+        tree.node(root).tick >= soonest && (draft.replan.len() as u32) < self.replans_left
+    }
+
+    /// Commits a drafted frame; returns how many subtrees it sent back for planning again.
+    pub(super) fn commit(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        mut draft: Draft,
+    ) -> u32 {
+        let replan = std::mem::take(&mut draft.replan);
+        let parent = *path.last().expect("path ends at the parent");
+        let t_frame = tree.time(frame);
+        let carried: Vec<Arc<Relocation>> = self
+            .intents
+            .get(&parent)
+            .map(|list| {
+                list.iter()
+                    .filter(|r| {
+                        let arrival = r.points.last().expect("points").0;
+                        t_frame < arrival - 1e-9
+                            && draft.plan.positions[r.drone as usize].distance(r.at(t_frame)) < 1e-4
+                    })
+                    .cloned()
+                    .collect()
+            })
+            .unwrap_or_default();
+        if !carried.is_empty() {
+            self.intents.entry(frame).or_default().extend(carried);
+        }
+        self.commit_draft(frame, path, draft);
+        let mut replanned = 0;
+        for root in replan {
+            if tree.contains(root) && self.plan.contains(root) {
+                self.unplan_subtree(tree, root);
+                replanned += 1;
+            }
+        }
+        if replanned > 0 {
+            self.replans_left = self.replans_left.saturating_sub(replanned);
+            self.refresh_subtree_bits(tree);
+        }
+        replanned
+    }
+
+    pub(super) fn commit_draft(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
+        for &f in path {
+            self.aux
+                .get_mut(&f)
+                .expect("path planned")
+                .subtree
+                .union_with(&draft.own);
+        }
+        self.aux.insert(
+            frame,
+            FrameAux {
+                grid: draft.grid,
+                subtree: draft.own.clone(),
+                own: draft.own,
+            },
+        );
+        self.plan.insert(frame, draft.plan);
+    }
+}
