@@ -62,11 +62,12 @@ pub struct EngineArgs {
     /// microseconds to milliseconds).
     #[arg(long, conflicts_with = "budget_ms")]
     pub trial_budget: Option<u32>,
-    /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
-    /// serve so the game goes on (degraded, reported, safe). Default: 5 for `play`; the
-    /// headless commands hold as long as it takes (every flown frame complete).
-    #[arg(long)]
-    pub degrade_after: Option<u32>,
+    /// The longest hold, in ticks: when the planner falls behind the swarm holds at most this
+    /// long, then the frame it is stuck on goes short of the pixels the planner cannot serve
+    /// (that frame alone; reported, safe) so the game goes on. 0: hold as long as it takes
+    /// (every flown frame complete, however long the game freezes).
+    #[arg(long, default_value_t = swarmcade::controller::DEFAULT_LONGEST_HOLD)]
+    pub degrade_after: u32,
 }
 
 impl InputArgs {
@@ -290,7 +291,7 @@ pub fn build_engine(
         config.planner.work_budget = Some(DEFAULT_WORK_BUDGET);
     }
     config.planner.backward_search = !engine.no_backward;
-    config.degrade_after_held = engine.degrade_after;
+    config.degrade_after_held = (engine.degrade_after > 0).then_some(engine.degrade_after);
     config.keep_flight = keep_flight;
     Engine::new(game, config).context("cannot start the game")
 }

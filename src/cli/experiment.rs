@@ -23,6 +23,7 @@
 mod gameplay;
 mod plot;
 mod stats;
+mod sweep;
 
 use crate::games::gun::Gun;
 use crate::games::shapes::Shapes;
@@ -53,6 +54,9 @@ enum Which {
     Buffer,
     /// The public reference implementation's demo (a hopping 13-pixel gun), side by side.
     Gun,
+    /// Every game at its default drone count on many seeds (`--seeds`), as `run` flies it:
+    /// held ticks, longest hold, frames short, misses, planning time, verdict.
+    Games,
 }
 
 impl Which {
@@ -62,6 +66,7 @@ impl Which {
             Which::Ratio => "ratio",
             Which::Buffer => "buffer",
             Which::Gun => "gun",
+            Which::Games => "games",
         }
     }
 }
@@ -126,6 +131,9 @@ pub struct Args {
     /// engine's autoplay driver (decides early: trees near a chain).
     #[arg(long, value_enum, default_value = "last-moment")]
     player: Player,
+    /// games: the seeds, `A..B` (B excluded) or a list, e.g. `100..120` [default: 100..120].
+    #[arg(long, value_parser = sweep::parse_seeds)]
+    seeds: Option<sweep::Seeds>,
     /// Worker threads [default: all cores].
     #[arg(long)]
     jobs: Option<usize>,
@@ -181,6 +189,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Which::Ratio => ratio(&args),
         Which::Buffer => buffer(&args),
         Which::Gun => gun(&args),
+        Which::Games => sweep::games(
+            &args.seeds.clone().map_or((100..120).collect(), |s| s.0),
+            args.ticks.unwrap_or(600),
+        ),
     })?;
     let name = args.experiment.name();
     let runs = args.out.join(format!("{name}.csv"));
@@ -202,11 +214,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 }
 
 /// What an experiment produced.
-struct Report {
-    runs_csv: String,
-    summary_csv: String,
-    table: String,
-    figure: Figure,
+pub(crate) struct Report {
+    pub(crate) runs_csv: String,
+    pub(crate) summary_csv: String,
+    pub(crate) table: String,
+    pub(crate) figure: Figure,
 }
 
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {

@@ -156,7 +156,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let game = find_game(&args.game, &args.swarm)?;
     let mut args = args;
     // A player would rather see a pixel missing for a moment than a frozen game.
-    args.engine.degrade_after.get_or_insert(5);
     let engine = build_engine(
         game.clone(),
         &args.swarm,

@@ -86,6 +86,24 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         stats.misses, stats.pauses, stats.rejected_steps
     );
     println!(
+        "holds: {} ticks held, longest hold {} ticks{}",
+        stats.pauses,
+        stats.longest_hold,
+        if stats.held_by_cause.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({})",
+                stats
+                    .held_by_cause
+                    .iter()
+                    .map(|(cause, ticks)| format!("{cause}: {ticks}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
+    );
+    println!(
         "frame tree: up to {} frames; hidden drones: median {hidden_median:.0}",
         stats.max_tree_frames
     );
@@ -122,7 +140,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if stats.degraded_spells > 0 {
         println!(
-            "held too long {} times: {} frames let go short of pixels the planner could not serve",
+            "held to the longest hold {} times: {} frames let go short of pixels the planner could not serve",
             stats.degraded_spells,
             stats.degraded_frames.len()
         );

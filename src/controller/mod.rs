@@ -58,9 +58,12 @@ pub struct EngineConfig {
     /// Ticks the opening frame is held before the game starts, while hidden drones take their
     /// places (they start at random safe places).
     pub lead_in_ticks: u64,
-    /// After holding this many ticks in a row (the buffer dry), let frames go short of the
-    /// pixels the planner cannot serve so the game goes on, degraded but safe. `None`: hold as
-    /// long as it takes (every flown frame then complete).
+    /// The longest hold: when the buffer runs dry the swarm holds for at most this many ticks
+    /// (the frame tree is pushed back by as many held copies, and hidden drones reposition
+    /// over them); the frame it is stuck on is then let go short of the pixels the planner
+    /// still cannot serve, that frame alone, reported ([`EngineStats::degraded_frames`]), so
+    /// the game goes on, degraded for one frame but safe. `None`: hold as long as it takes
+    /// (every flown frame then complete, however long the game freezes).
     pub degrade_after_held: Option<u32>,
     /// Keep the whole flown show (for export). Off, the flight is verified and let go every
     /// [`SETTLE_FRAMES`] frames, so memory stays flat over a long show;
@@ -87,11 +90,15 @@ impl Default for EngineConfig {
             tree_limit: 4000,
             verify_steps: true,
             lead_in_ticks: 10,
-            degrade_after_held: None,
+            degrade_after_held: Some(DEFAULT_LONGEST_HOLD),
             keep_flight: true,
         }
     }
 }
+
+/// Default longest hold in ticks (half a second): a hold is the game freezing for its
+/// player, so after this long the frame it is stuck on goes short instead.
+pub const DEFAULT_LONGEST_HOLD: u32 = 5;
 
 /// Default frame buffer depth in ticks (1.2 s at 0.1 s ticks): deep enough that hidden drones
 /// can cross a typical display region before the frame that needs them, shallow enough that
@@ -374,6 +381,11 @@ pub struct EngineStats {
     /// Ticks of the short frames (also in `short_frames`) let go short after holding too long,
     /// not after a failure.
     pub degraded_frames: Vec<u64>,
+    /// The most ticks held in a row.
+    pub longest_hold: u32,
+    /// Held ticks by the cause that left the buffer dry (the kind of the replan failure
+    /// before, see [`PlanError::kind`]).
+    pub held_by_cause: std::collections::BTreeMap<String, u32>,
 }
 
 /// What one drone failure cost the picture: the frames flown short of pixels from its tick
@@ -468,6 +480,8 @@ pub struct Engine {
     held_copies: rustc_hash::FxHashSet<FrameId>,
     /// Why the opening frames could not all be planned, if they could not.
     opening_error: Option<PlanError>,
+    /// The kind of the last replan's failure (`None` after a replan that planned everything).
+    last_failure: Option<&'static str>,
 }
 
 impl Engine {
@@ -565,6 +579,7 @@ impl Engine {
             degraded_until: None,
             held_copies: Default::default(),
             opening_error: None,
+            last_failure: None,
             config,
         };
         engine.fill_buffer(true)?;
@@ -916,29 +931,54 @@ impl Engine {
         }
     }
 
-    /// Counts a tick the swarm held; after too many in a row, lets the next frames go short of
-    /// the pixels the planner cannot serve, so the game goes on (degraded, reported, safe).
+    /// Counts a tick the swarm held, under the cause that left the buffer dry (the last
+    /// replan's failure). Two ticks before the held copies run out, the frame the swarm is
+    /// stuck on, if still unplanned, may go short of the pixels the planner cannot serve (and
+    /// the frames of the next longest-hold ticks after it), so the hold ends at the longest
+    /// hold (degraded, reported, safe).
     fn note_held_tick(&mut self) {
         self.held_in_a_row += 1;
-        if self
-            .config
-            .degrade_after_held
-            .is_some_and(|limit| self.held_in_a_row >= limit)
-        {
-            // Up to the end of the buffer, which held copies may have pushed out past
-            // `buffer_depth` ticks: the frame the planner is stuck on lies there.
-            let until = self
-                .tree
-                .leaves()
-                .into_iter()
-                .map(|f| self.tree.node(f).tick)
-                .max()
-                .unwrap_or(0)
-                .max(self.current_tick() + self.config.buffer_depth as u64);
+        self.stats.longest_hold = self.stats.longest_hold.max(self.held_in_a_row);
+        let cause = self.last_failure.unwrap_or("unplanned");
+        *self
+            .stats
+            .held_by_cause
+            .entry(cause.to_string())
+            .or_default() += 1;
+        let Some(limit) = self.config.degrade_after_held else {
+            return;
+        };
+        let (_, copies_left, stuck) = self.held_copies_ahead();
+        let Some(stuck) = stuck else {
+            return;
+        };
+        let out_of_time = copies_left <= 2 || self.held_in_a_row + 2 >= limit;
+        if out_of_time && self.planner.frame_plan(stuck).is_none() {
+            // The stuck frame, and the few after it (as many as the longest hold): a pixel no
+            // drone reaches in time now is rarely reached one tick later, and holding again
+            // at once would freeze the game for good in a spell after spell.
+            let until = self.tree.node(stuck).tick + limit as u64;
+            if self.degraded_until.is_none_or(|u| u < until) {
+                self.stats.degraded_spells += 1;
+            }
             self.planner.allow_short_until(until);
             self.degraded_until = Some(self.degraded_until.map_or(until, |u| u.max(until)));
-            self.stats.degraded_spells += 1;
-            self.held_in_a_row = 0;
+        }
+    }
+
+    /// The held copies ahead of the root on the path to be flown: the last of them, how
+    /// many, and the first frame after them (the one the swarm is stuck on), if any.
+    fn held_copies_ahead(&self) -> (FrameId, u32, Option<FrameId>) {
+        let mut last_copy = self.tree.root();
+        let mut copies = 0;
+        loop {
+            match self.tree.next_effective(last_copy) {
+                Some(f) if self.held_copies.contains(&f) => {
+                    last_copy = f;
+                    copies += 1;
+                }
+                other => return (last_copy, copies, other),
+            }
         }
     }
 
@@ -1088,7 +1128,13 @@ impl Engine {
             .live_children(root)
             .next()
             .is_some_and(|c| self.tree.node(c).frame == self.tree.node(root).frame);
-        let copies = if next_is_copy { 1 } else { FIRST_HOLD_TICKS };
+        // A hold that ends at the longest hold gets that many copies at once: time for the
+        // hidden drones to reposition over them before the stuck frame comes.
+        let spell = self
+            .config
+            .degrade_after_held
+            .map_or(FIRST_HOLD_TICKS, |limit| limit.max(1));
+        let copies = if next_is_copy { 1 } else { spell };
         let chain = self
             .tree
             .insert_hold_chain(root, copies)
@@ -1123,17 +1169,10 @@ impl Engine {
     /// that frame [`HOLD_LEAD_TICKS`] ahead, so the planner is not left ever less time to bring
     /// hidden drones to it (a relocation from parking takes several ticks).
     fn keep_hold_lead(&mut self) {
-        let mut last_copy = self.tree.root();
-        let mut copies = 0;
-        let first_real = loop {
-            match self.tree.next_effective(last_copy) {
-                Some(f) if self.held_copies.contains(&f) => {
-                    last_copy = f;
-                    copies += 1;
-                }
-                other => break other,
-            }
-        };
+        if self.config.degrade_after_held.is_some() {
+            return; // the hold ends at the longest hold: no lead to keep
+        }
+        let (last_copy, copies, first_real) = self.held_copies_ahead();
         let Some(first_real) = first_real else {
             return;
         };
@@ -1289,9 +1328,12 @@ impl Engine {
         let start = Instant::now();
         let result = if self.forced_failures > 0 {
             self.forced_failures -= 1;
+            self.last_failure = Some("forced");
             Err("planning failure forced for testing".to_string())
         } else {
-            self.planner.plan(&self.tree).map_err(|e| e.to_string())
+            let result = self.planner.plan(&self.tree);
+            self.last_failure = result.as_ref().err().map(PlanError::kind);
+            result.map_err(|e| e.to_string())
         };
         let planning = start.elapsed();
         let root = self.tree.root();

@@ -234,3 +234,22 @@ pub enum PlanError {
     #[error(transparent)]
     Tree(#[from] TreeError),
 }
+
+impl PlanError {
+    /// A short name of the kind of failure, for grouping (e.g. the causes of held ticks).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PlanError::TooFewDrones { .. } => "too few drones",
+            PlanError::TrackTooFast { .. } => "sprite too fast",
+            PlanError::TrackedConflict { .. } => "tracked pixels collide",
+            PlanError::Unreachable { .. } => "pixel unreachable",
+            PlanError::Boxed { .. } => "idle drone boxed in",
+            PlanError::OutOfTime { .. } => "time budget spent",
+            PlanError::OutOfTrials { .. } => "trial budget spent",
+            PlanError::OutOfWork { .. } => "work budget spent",
+            PlanError::NoRoomToPark { .. } => "no room to park",
+            PlanError::NoRootPlan => "no root plan",
+            PlanError::Tree(_) => "frame tree",
+        }
+    }
+}

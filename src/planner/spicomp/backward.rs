@@ -4,6 +4,11 @@
 
 use super::*;
 
+/// Candidate drones per pixel whose relocation is searched step by step when every fixed path
+/// is blocked (the search costs up to a few hundred conflict queries; the fixed paths a few
+/// dozen).
+const SEARCHED_CANDIDATES: u32 = 3;
+
 impl Spicomp {
     /// The earliest path index from which each drone is idle everywhere below on the planned
     /// tree (so its motion after that frame may be rewritten without touching other branches).
@@ -99,7 +104,8 @@ impl Spicomp {
                 .filter(|&(i, _)| draft.is_free(i as usize, &parent_positions))
                 .collect();
             let mut pushes_left = MAX_PUSHES_PER_PIXEL;
-            for _ in 0..self.params.relocation_candidates {
+            for attempt_index in 0..self.params.relocation_candidates {
+                let search = attempt_index < SEARCHED_CANDIDATES;
                 let Some((i, _)) = sample_weighted(&mut self.rng, &options, self.params.epsilon)
                 else {
                     break;
@@ -111,7 +117,7 @@ impl Spicomp {
                 let ready = times[j] + self.hold_after(plan_j, i as usize);
                 let attempt = |me: &Self, draft: &Draft, blocker: &mut Option<(u32, usize)>| {
                     me.find_relocation(
-                        tree, frame, path, &times, draft, i, j, start, ready, q, blocker,
+                        tree, frame, path, &times, draft, i, j, start, ready, q, search, blocker,
                     )
                 };
                 let mut blocker = None;

@@ -38,6 +38,7 @@ mod draft;
 mod forward;
 mod loss;
 mod motion;
+mod pathfind;
 mod search;
 mod store;
 

@@ -54,6 +54,7 @@ impl Spicomp {
         start: Vec3,
         ready: f64,
         target: Vec3,
+        search: bool,
         blocker: &mut Option<(u32, usize)>,
     ) -> Option<Relocation> {
         let t_frame = tree.time(frame);
@@ -147,6 +148,23 @@ impl Spicomp {
                     .relocation_is_safe(tree, frame, path, times, draft, from_index, &r, blocker)?;
                 Some(r)
             })
+            .or_else(|| {
+                // Something stands on every fixed path: search around it.
+                let leg = super::pathfind::Leg {
+                    tree,
+                    frame,
+                    path,
+                    times,
+                    drone,
+                    from_index,
+                    start,
+                    ready,
+                    target,
+                };
+                search
+                    .then(|| self.search_relocation(&leg, draft, blocker))
+                    .flatten()
+            })
     }
 
     /// The safe modes in the subtrees off the branch if `r` is safe; where a drone standing
@@ -165,44 +183,61 @@ impl Spicomp {
         blocker: &mut Option<(u32, usize)>,
     ) -> Option<Vec<(FrameId, OffPath)>> {
         let step = self.step;
-        // Steps along the branch, into path frames after the earliest free one.
-        for j in from_index + 1..path.len() {
-            let g = path[j];
+        // Steps along the branch, into path frames after the earliest free one, and the last
+        // step, into the frame being planned.
+        for j in from_index + 1..=path.len() {
             let mv = r.step_move(times[j - 1], step);
             if mv.speed(step as f32) > self.limits.max_speed {
                 return None;
             }
-            let parent_positions = &self.plan.get(path[j - 1]).expect("planned").positions;
-            let plan_g = self.plan.get(g).expect("planned");
-            if let Some(u) =
-                self.first_conflict(parent_positions, plan_g, &self.aux[&g].grid, r.drone, &mv)
-            {
-                let idle = plan_g.positions[u as usize] == parent_positions[u as usize]
-                    && plan_g.pixel_of[u as usize] == NO_PIXEL;
+            if let Some((u, idle)) = self.branch_step_conflict(path, draft, j, r.drone, &mv) {
                 if idle {
                     blocker.get_or_insert((u, j));
                 }
                 return None;
             }
         }
-        // The last step, into the frame being planned.
-        let parent_positions = &self
-            .plan
-            .get(*path.last().expect("parent"))
-            .expect("planned")
-            .positions;
-        let last = r.step_move(times[path.len() - 1], step);
-        if last.speed(step as f32) > self.limits.max_speed {
-            return None;
+        self.off_path_modes(tree, frame, path, times, draft, from_index, r)
+    }
+
+    /// The first drone whose motion in the step into path frame `j` (`path.len()`: the frame
+    /// being planned, whose draft holds the step) comes within the clearance of `mv`, drone
+    /// `v`'s motion in that step, and whether that drone stands idle there.
+    pub(super) fn branch_step_conflict(
+        &self,
+        path: &[FrameId],
+        draft: &Draft,
+        j: usize,
+        v: u32,
+        mv: &DelayedMove,
+    ) -> Option<(u32, bool)> {
+        let parent_positions = &self.plan.get(path[j - 1]).expect("planned").positions;
+        if j == path.len() {
+            let u = self.first_conflict(parent_positions, &draft.plan, &draft.grid, v, mv)?;
+            return Some((u, draft.is_free(u as usize, parent_positions)));
         }
-        if let Some(u) =
-            self.first_conflict(parent_positions, &draft.plan, &draft.grid, r.drone, &last)
-        {
-            if draft.is_free(u as usize, parent_positions) {
-                blocker.get_or_insert((u, path.len()));
-            }
-            return None;
-        }
+        let g = path[j];
+        let plan_g = self.plan.get(g).expect("planned");
+        let u = self.first_conflict(parent_positions, plan_g, &self.aux[&g].grid, v, mv)?;
+        let idle = plan_g.positions[u as usize] == parent_positions[u as usize]
+            && plan_g.pixel_of[u as usize] == NO_PIXEL;
+        Some((u, idle))
+    }
+
+    /// How relocation `r` (safe on the branch) behaves in each planned subtree hanging off
+    /// the branch after it starts, or `None` where no mode is safe.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn off_path_modes(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &Draft,
+        from_index: usize,
+        r: &Relocation,
+    ) -> Option<Vec<(FrameId, OffPath)>> {
+        let step = self.step;
         // Subtrees hanging off the path after the earliest free frame: the drone was idle
         // there. It flies the same relocation in them too and then waits at the target, where
         // those branches often need a drone as well (the same pixel in a sibling branch); or,

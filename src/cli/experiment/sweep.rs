@@ -1,0 +1,243 @@
+//! `swarmcade experiment games`: every game at its default drone count, flown headless by its
+//! autoplay bot on many seeds, exactly as `swarmcade run GAME --autoplay S --seed S` flies it
+//! (deterministic work budget, default longest hold). A hold is the product failing its
+//! player, so the figures per game are the held ticks (mean, worst), the longest hold, the
+//! frames flown short, the misses, the planning time and the verifier's verdict — over seeds
+//! nobody tuned for, not the best case.
+
+use super::Report;
+use super::plot::{Figure, Panel, Point, Series};
+use super::stats::quantile;
+use crate::cli::common::{Clock, EngineArgs, SwarmArgs, build_engine, play_with_failures};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::sync::Arc;
+use swarmcade::controller::{DEFAULT_BUFFER_DEPTH, DEFAULT_LONGEST_HOLD, Driver};
+use swarmcade::game::Game;
+
+/// What one (game, seed) run measured.
+#[derive(Clone, Debug, Default)]
+struct Run {
+    game: &'static str,
+    seed: u64,
+    drones: usize,
+    held: u32,
+    longest_hold: u32,
+    short_frames: usize,
+    most_missing: usize,
+    misses: u32,
+    p50_ms: f64,
+    p99_ms: f64,
+    breaches: usize,
+    unexpected: usize,
+    causes: String,
+    error: Option<String>,
+}
+
+/// The engine options of `run` with their defaults.
+fn run_defaults() -> EngineArgs {
+    EngineArgs {
+        buffer: DEFAULT_BUFFER_DEPTH,
+        tree_limit: 4000,
+        trial_max: 20,
+        no_backward: false,
+        budget_ms: None,
+        work_budget: None,
+        trial_budget: None,
+        degrade_after: DEFAULT_LONGEST_HOLD,
+    }
+}
+
+fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
+    let mut run = Run {
+        game: game.name(),
+        seed,
+        ..Run::default()
+    };
+    let swarm = SwarmArgs {
+        drones: None,
+        ratio: None,
+        seed,
+    };
+    let mut engine = match build_engine(
+        game,
+        &swarm,
+        &run_defaults(),
+        ticks,
+        Clock::Deterministic,
+        false,
+    ) {
+        Ok(engine) => engine,
+        Err(e) => {
+            run.error = Some(format!("{e:#}"));
+            return run;
+        }
+    };
+    let mut driver = Driver::Autoplay(seed);
+    play_with_failures(
+        &mut engine,
+        &mut driver,
+        &Default::default(),
+        ticks,
+        |_, _| {},
+    );
+    let report = engine.verify_flight();
+    let stats = engine.stats();
+    run.drones = engine.planner().drone_count();
+    run.held = stats.pauses;
+    run.longest_hold = stats.longest_hold;
+    run.short_frames = stats.short_frames.len();
+    run.most_missing = stats.short_frames.iter().map(|s| s.1).max().unwrap_or(0);
+    run.misses = stats.misses;
+    run.p50_ms = quantile(&stats.planning_ms, 0.5);
+    run.p99_ms = quantile(&stats.planning_ms, 0.99);
+    run.breaches = report.breaches.len();
+    run.unexpected = engine.unexpected_breaches(&report).len();
+    run.causes = stats
+        .held_by_cause
+        .iter()
+        .map(|(cause, n)| format!("{cause}: {n}"))
+        .collect::<Vec<_>>()
+        .join("; ");
+    run
+}
+
+/// Flies every game on every seed and tabulates the figures per game.
+pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
+    let games = crate::games::all();
+    let jobs: Vec<(Arc<dyn Game>, u64)> = games
+        .iter()
+        .flat_map(|g| seeds.iter().map(move |&s| (g.clone(), s)))
+        .collect();
+    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    let runs: Vec<Run> = jobs
+        .into_par_iter()
+        .map(|(game, seed)| {
+            let run = fly(game, seed, ticks);
+            bar.inc(1);
+            run
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut runs_csv = String::from(
+        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,held_by_cause,error\n",
+    );
+    for r in &runs {
+        let _ = writeln!(
+            runs_csv,
+            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},\"{}\",\"{}\"",
+            r.game,
+            r.seed,
+            r.drones,
+            r.held,
+            r.longest_hold,
+            r.short_frames,
+            r.most_missing,
+            r.misses,
+            r.p50_ms,
+            r.p99_ms,
+            r.breaches,
+            r.unexpected,
+            r.causes,
+            r.error.as_deref().unwrap_or("")
+        );
+    }
+    let mut summary_csv = String::from(
+        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,runs_with_unexpected_breaches,errors\n",
+    );
+    let mut table = format!(
+        "{} seeds ({}..{}), {ticks} ticks each, default drones, work budget, longest hold {DEFAULT_LONGEST_HOLD}\n\n\
+         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | misses mean | planning p50 / p99 (ms) | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        seeds.len(),
+        seeds.first().copied().unwrap_or(0),
+        seeds.last().map_or(0, |s| s + 1),
+    );
+    let mut held_series = Vec::new();
+    for (k, game) in games.iter().enumerate() {
+        let mine: Vec<&Run> = runs.iter().filter(|r| r.game == game.name()).collect();
+        let flown: Vec<&&Run> = mine.iter().filter(|r| r.error.is_none()).collect();
+        let n = flown.len().max(1) as f64;
+        let held_mean = flown.iter().map(|r| r.held as f64).sum::<f64>() / n;
+        let held_max = flown.iter().map(|r| r.held).max().unwrap_or(0);
+        let longest = flown.iter().map(|r| r.longest_hold).max().unwrap_or(0);
+        let short_total: usize = flown.iter().map(|r| r.short_frames).sum();
+        let short_max = flown.iter().map(|r| r.short_frames).max().unwrap_or(0);
+        let misses = flown.iter().map(|r| r.misses as f64).sum::<f64>() / n;
+        let p50s: Vec<f64> = flown.iter().map(|r| r.p50_ms).collect();
+        let p50 = quantile(&p50s, 0.5);
+        let p99 = flown.iter().map(|r| r.p99_ms).fold(0.0, f64::max);
+        let unclean = flown.iter().filter(|r| r.unexpected > 0).count();
+        let errors = mine.len() - flown.len();
+        let drones = flown.first().map_or(0, |r| r.drones);
+        let _ = writeln!(
+            summary_csv,
+            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{unclean},{errors}",
+            game.name(),
+            mine.len()
+        );
+        let verdict = match (unclean, errors) {
+            (0, 0) => "OK on every seed".to_string(),
+            (u, e) => format!("{u} runs with unexpected breaches, {e} could not start"),
+        };
+        let _ = writeln!(
+            table,
+            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {misses:.1} | {p50:.1} / {p99:.1} | {verdict} |",
+            game.name()
+        );
+        held_series.push(Series {
+            label: game.name().to_string(),
+            color: k,
+            points: flown
+                .iter()
+                .map(|r| Point::bare(r.seed as f64, r.held as f64))
+                .collect(),
+        });
+    }
+    Ok(Report {
+        runs_csv,
+        summary_csv,
+        table,
+        figure: Figure {
+            title: format!("Held ticks of {ticks} per seed, every game at its default drones"),
+            x_label: "seed".to_string(),
+            log_x: false,
+            panels: vec![Panel {
+                y_label: "held ticks".to_string(),
+                log_y: false,
+                series: held_series,
+            }],
+        },
+    })
+}
+
+/// The seeds of a sweep.
+#[derive(Clone, Debug)]
+pub(super) struct Seeds(pub(super) Vec<u64>);
+
+/// Parses `A..B` (B excluded) or a comma-separated list of seeds.
+pub(super) fn parse_seeds(text: &str) -> Result<Seeds, String> {
+    parse_seed_list(text).map(Seeds)
+}
+
+fn parse_seed_list(text: &str) -> Result<Vec<u64>, String> {
+    if let Some((a, b)) = text.split_once("..") {
+        let a: u64 = a
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{a}` is not a seed"))?;
+        let b: u64 = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{b}` is not a seed"))?;
+        if b <= a {
+            return Err(format!(
+                "`{text}`: the range is empty (write e.g. 100..120)"
+            ));
+        }
+        return Ok((a..b).collect());
+    }
+    text.split(',')
+        .map(|s| s.trim().parse().map_err(|_| format!("`{s}` is not a seed")))
+        .collect()
+}
