@@ -552,7 +552,8 @@ impl Engine {
         params.time_budget = None;
         params.trial_budget = None;
         params.work_budget = None;
-        let planner = Spicomp::new(&tree, root_plan.clone(), limits, params.clone());
+        let mut planner = Spicomp::new(&tree, root_plan.clone(), limits, params.clone());
+        planner.set_demand(&demand);
         let hold = config.planner.hold_fraction as f64 * config.step;
         let recorder = FlightRecorder::new(
             &tree.node(root).frame,
@@ -614,7 +615,9 @@ impl Engine {
                     seed: params.seed.wrapping_add(restart as u64 * 0x9e37_79b9),
                     ..params.clone()
                 };
+                let demand = self.planner.demand_points().to_vec();
                 self.planner = Spicomp::new(&self.tree, root_plan.clone(), limits, reseeded);
+                self.planner.set_demand(&demand);
             }
             match self.planner.plan(&self.tree) {
                 Ok(_) => return Ok(()),

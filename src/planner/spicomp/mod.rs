@@ -41,6 +41,7 @@ mod motion;
 mod pathfind;
 mod search;
 mod store;
+mod supply;
 
 /// What one call of [`Spicomp::plan`] did.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -199,6 +200,8 @@ pub struct Spicomp {
     intents: FxHashMap<FrameId, Vec<Arc<Relocation>>>,
     /// Conflict queries made in this call (for the work budget).
     queries: Cell<u64>,
+    /// Where the game will need fresh drones: idle hidden drones flow there.
+    demand: supply::DemandMap,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -299,6 +302,7 @@ impl Spicomp {
             replans_left: 0,
             intents: FxHashMap::default(),
             queries: Cell::new(0),
+            demand: supply::DemandMap::default(),
             params,
         };
         let root = tree.root();

@@ -336,8 +336,9 @@ impl Spicomp {
             report.steered += self.steer_hidden(parent, &mut draft);
         }
         // Drones still idle go back to parking only now, so a drone on its way back can still
-        // serve a pixel that reappears where it is.
+        // serve a pixel that reappears where it is; parked ones flow to where they are wanted.
         self.retreat_idle(parent, &mut draft, false);
+        self.convey_idle(parent, &mut draft);
         if pending.is_empty() || accept_short {
             Ok(draft)
         } else {

@@ -1,0 +1,182 @@
+//! Supply: idle hidden drones flow to where the game will need fresh drones. A game with
+//! one-way demand drains its parking — the jumper's platforms scroll in at the right edge and
+//! free their drones at the left edge, a hundred metres away — and after a few hundred ticks
+//! no free drone is within reach of the pixels coming in. The frame tree sees only a second
+//! ahead, so the backward search cannot bring drones from that far; this conveyor does it
+//! ahead of time, from the demand the engine rehearsed before the show.
+//!
+//! The display is divided into square bins; each wants a share of the idle hidden drones in
+//! proportion to its rehearsed demand. A parked drone in a bin holding more than its share
+//! steps back out of the parking plane into the lane behind it, crosses that lane at full
+//! speed to the nearest bin short of its share, and steps forward into the parking plane
+//! there. Every move is checked against the step's other motions; a drone that cannot move
+//! safely waits.
+
+use super::*;
+
+/// Side of a demand bin, metres (about two canvas cells).
+const BIN: f32 = 4.5;
+
+/// Idle drones a bin keeps whatever its rehearsed demand: the rehearsal is short and misses
+/// places wanted later (a score that changes, a pit), which must not be stripped bare.
+const KEEP_PER_BIN: f32 = 3.0;
+
+/// Where the game will need fresh drones, as weights per lateral bin.
+#[derive(Clone, Debug, Default)]
+pub(super) struct DemandMap {
+    points: Vec<Vec3>,
+    weights: FxHashMap<(i32, i32), f32>,
+    total: f32,
+}
+
+impl DemandMap {
+    /// The map of `points` (one unit of demand each) in the lateral coordinates `lateral`.
+    pub(super) fn new(points: &[Vec3], lateral: impl Fn(Vec3) -> (f32, f32)) -> DemandMap {
+        let mut map = DemandMap {
+            points: points.to_vec(),
+            ..DemandMap::default()
+        };
+        for &p in points {
+            *map.weights.entry(bin_of(lateral(p))).or_default() += 1.0;
+            map.total += 1.0;
+        }
+        map
+    }
+}
+
+fn bin_of((u, v): (f32, f32)) -> (i32, i32) {
+    ((u / BIN).floor() as i32, (v / BIN).floor() as i32)
+}
+
+fn bin_centre((a, b): (i32, i32)) -> (f32, f32) {
+    ((a as f32 + 0.5) * BIN, (b as f32 + 0.5) * BIN)
+}
+
+impl Spicomp {
+    /// Tells the planner where the game will need fresh drones (the rehearsed demand), so
+    /// idle hidden drones flow there ahead of time.
+    pub fn set_demand(&mut self, points: &[Vec3]) {
+        let (a, b) = self.lateral_axes();
+        self.demand = DemandMap::new(points, |p| (p.dot(a), p.dot(b)));
+    }
+
+    /// The demand given to [`Spicomp::set_demand`].
+    pub fn demand_points(&self) -> &[Vec3] {
+        &self.demand.points
+    }
+
+    /// Two unit vectors spanning the display plane.
+    fn lateral_axes(&self) -> (Vec3, Vec3) {
+        let normal = self.display_normal();
+        if normal == Vec3::ZERO {
+            (Vec3::X, Vec3::Z)
+        } else {
+            normal.any_orthonormal_pair()
+        }
+    }
+
+    /// Moves idle hidden drones one step along the conveyor. Returns how many moved.
+    pub(super) fn convey_idle(&self, parent: FrameId, draft: &mut Draft) -> usize {
+        let Some(transit) = self.params.transit else {
+            return 0;
+        };
+        if self.demand.total <= 0.0 {
+            return 0;
+        }
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let positions = &parent_plan.positions;
+        let normal = self.display_normal();
+        let (a, b) = self.lateral_axes();
+        let lateral = |p: Vec3| (p.dot(a), p.dot(b));
+        let parking = transit.parking;
+        let lane = parking + transit.offset;
+        // Idle hidden drones at or behind the parking plane, by bin.
+        let hidden: Vec<usize> = (0..self.drones)
+            .filter(|&i| {
+                !draft.lost.get(i)
+                    && parent_plan.pixel_of[i] == NO_PIXEL
+                    && positions[i].dot(normal) > parking - 0.05
+            })
+            .collect();
+        let mut supply: FxHashMap<(i32, i32), f32> = FxHashMap::default();
+        for &i in &hidden {
+            *supply.entry(bin_of(lateral(positions[i]))).or_default() += 1.0;
+        }
+        let share = hidden.len() as f32 / self.demand.total;
+        let wanted = |bin: (i32, i32)| self.demand.weights.get(&bin).copied().unwrap_or(0.0) * share;
+        let mut short: Vec<((i32, i32), f32)> = self
+            .demand
+            .weights
+            .keys()
+            .map(|&bin| (bin, wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0)))
+            .filter(|&(_, missing)| missing >= 1.0)
+            .collect();
+        short.sort_unstable_by_key(|&(bin, _)| bin);
+        if short.is_empty() {
+            return 0;
+        }
+        let reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let clearance = self.clearance();
+        let mut moved = 0;
+        for i in hidden {
+            if !draft.is_free(i, positions) || draft.awaits_hop(positions[i]) {
+                continue;
+            }
+            let at = positions[i];
+            let depth = at.dot(normal);
+            let (u, v) = lateral(at);
+            let here = bin_of((u, v));
+            let surplus =
+                supply.get(&here).copied().unwrap_or(0.0) - wanted(here).max(KEEP_PER_BIN);
+            let Some(&(goal, _)) = short.iter().min_by(|x, y| {
+                let (cx, cy) = (bin_centre(x.0), bin_centre(y.0));
+                let (dx, dy) = ((cx.0 - u).hypot(cx.1 - v), (cy.0 - u).hypot(cy.1 - v));
+                dx.total_cmp(&dy)
+            }) else {
+                break;
+            };
+            let (gu, gv) = bin_centre(goal);
+            let across = a * (gu - u) + b * (gv - v);
+            let arrived = goal == here || across.length() < BIN / 2.0;
+            let parked = depth < parking + 0.05;
+            let to = if parked {
+                if arrived || surplus < 1.0 {
+                    continue; // where it is wanted, or where it is no more than the share
+                }
+                at + normal * (lane - depth).min(reach)
+            } else if arrived {
+                at - normal * (depth - parking).min(reach)
+            } else if depth < lane - 0.05 {
+                at + normal * (lane - depth).min(reach)
+            } else {
+                at + across.clamp_length_max(reach)
+            };
+            let mv = DelayedMove {
+                from: at,
+                to,
+                delay: 0.0,
+            };
+            // Where the straight move is taken, a little to either side.
+            let sidestep = 0.5 * reach;
+            let chosen = [to, to + b * sidestep, to - b * sidestep, to + a * sidestep, to - a * sidestep]
+                .into_iter()
+                .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
+                .find(|&p| {
+                    let mv = DelayedMove { to: p, ..mv };
+                    !draft.blocks_open_pixel(p, clearance)
+                        && self
+                            .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
+                            .is_none()
+                });
+            if let Some(to) = chosen {
+                draft.move_to(i, to, 0.0, positions);
+                draft.own.set(i, true);
+                moved += 1;
+                if parked {
+                    *supply.entry(here).or_default() -= 1.0;
+                }
+            }
+        }
+        moved
+    }
+}
