@@ -867,6 +867,15 @@ impl Engine {
             .tree
             .next_effective(root)
             .filter(|&n| self.tree.contains(n));
+        // A held copy the planner has not reached holds the swarm still, so a hold never
+        // outlasts its copies.
+        if let Some(copy) = next.filter(|&n| {
+            self.held_copies.contains(&n) && self.planner.frame_plan(n).is_none()
+        }) {
+            let mut still = self.planner.frame_plan(root).expect("root planned").clone();
+            still.depart.fill(0.0);
+            self.planner.set_frame_plan(copy, still);
+        }
         let paused = match next {
             Some(next) if self.planner.frame_plan(next).is_some() && self.step_verifies(next) => {
                 let held = self.held_copies.contains(&next);

@@ -13,6 +13,7 @@ impl Spicomp {
             return Err(PlanError::NoRootPlan);
         }
         self.aux.retain(|&f, _| tree.contains(f));
+        self.demand.decay();
         self.refresh_subtree_bits(tree);
         let mut report = PlanReport::default();
         self.replans_left = MAX_REPLANS_PER_CALL;
@@ -219,6 +220,12 @@ impl Spicomp {
                 (&upcoming, &pixel_grid),
             ) {
                 Ok(draft) => {
+                    let unserved: Vec<Vec3> = draft
+                        .plan
+                        .unassigned_pixels()
+                        .map(|p| draft.pixels[p])
+                        .collect();
+                    self.note_unserved(&unserved);
                     report.replans += self.commit(tree, frame, &path, draft);
                     self.undo_log.clear();
                     return Ok(());
@@ -255,6 +262,11 @@ impl Spicomp {
                 break;
             }
         }
+        let unserved: Vec<Vec3> = last_short
+            .iter()
+            .map(|&p| node.frame.pixels()[p].position)
+            .collect();
+        self.note_unserved(&unserved);
         match last_boxed {
             Some((drone, at, by)) if last_short.is_empty() => Err(PlanError::Boxed {
                 tick: node.tick,

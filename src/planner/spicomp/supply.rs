@@ -27,7 +27,15 @@ pub(super) struct DemandMap {
     points: Vec<Vec3>,
     weights: FxHashMap<(i32, i32), f32>,
     total: f32,
+    /// Demand the planner failed to serve (pixels left short), fading with each call.
+    unserved: FxHashMap<(i32, i32), f32>,
+    unserved_total: f32,
 }
+
+/// Weight a pixel the planner could not serve adds to its bin...
+const UNSERVED_WEIGHT: f32 = 4.0;
+/// ... fading by this factor each planning call (a half-life of about 14 s).
+const UNSERVED_FADE: f32 = 0.995;
 
 impl DemandMap {
     /// The map of `points` (one unit of demand each) in the lateral coordinates `lateral`.
@@ -41,6 +49,38 @@ impl DemandMap {
             map.total += 1.0;
         }
         map
+    }
+}
+
+impl DemandMap {
+    /// The weight of a bin: rehearsed, and unserved lately.
+    fn weight(&self, bin: (i32, i32)) -> f32 {
+        self.weights.get(&bin).copied().unwrap_or(0.0)
+            + self.unserved.get(&bin).copied().unwrap_or(0.0)
+    }
+
+    fn total(&self) -> f32 {
+        self.total + self.unserved_total
+    }
+
+    /// Lets the unserved demand fade (once per planning call).
+    pub(super) fn decay(&mut self) {
+        if self.unserved.is_empty() {
+            return;
+        }
+        self.unserved.retain(|_, w| {
+            *w *= UNSERVED_FADE;
+            *w > 0.05
+        });
+        self.unserved_total = self.unserved.values().sum();
+    }
+
+    /// The bins with any demand.
+    fn bins(&self) -> impl Iterator<Item = (i32, i32)> + '_ {
+        self.weights
+            .keys()
+            .chain(self.unserved.keys().filter(|b| !self.weights.contains_key(b)))
+            .copied()
     }
 }
 
@@ -58,6 +98,22 @@ impl Spicomp {
     pub fn set_demand(&mut self, points: &[Vec3]) {
         let (a, b) = self.lateral_axes();
         self.demand = DemandMap::new(points, |p| (p.dot(a), p.dot(b)));
+    }
+
+    /// Pixels the planner could not serve: supply flows there too.
+    pub(super) fn note_unserved(&mut self, pixels: &[Vec3]) {
+        if pixels.is_empty() || self.demand.total <= 0.0 {
+            return;
+        }
+        let (a, b) = self.lateral_axes();
+        for &p in pixels {
+            *self
+                .demand
+                .unserved
+                .entry(bin_of((p.dot(a), p.dot(b))))
+                .or_default() += UNSERVED_WEIGHT;
+            self.demand.unserved_total += UNSERVED_WEIGHT;
+        }
     }
 
     /// The demand given to [`Spicomp::set_demand`].
@@ -80,7 +136,7 @@ impl Spicomp {
         let Some(transit) = self.params.transit else {
             return 0;
         };
-        if self.demand.total <= 0.0 {
+        if self.demand.total() <= 0.0 {
             return 0;
         }
         let parent_plan = self.plan.get(parent).expect("parent planned");
@@ -102,13 +158,12 @@ impl Spicomp {
         for &i in &hidden {
             *supply.entry(bin_of(lateral(positions[i]))).or_default() += 1.0;
         }
-        let share = hidden.len() as f32 / self.demand.total;
-        let wanted = |bin: (i32, i32)| self.demand.weights.get(&bin).copied().unwrap_or(0.0) * share;
+        let share = hidden.len() as f32 / self.demand.total();
+        let wanted = |bin: (i32, i32)| self.demand.weight(bin) * share;
         let mut short: Vec<((i32, i32), f32)> = self
             .demand
-            .weights
-            .keys()
-            .map(|&bin| (bin, wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0)))
+            .bins()
+            .map(|bin| (bin, wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0)))
             .filter(|&(_, missing)| missing >= 1.0)
             .collect();
         short.sort_unstable_by_key(|&(bin, _)| bin);
