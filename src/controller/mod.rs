@@ -869,9 +869,9 @@ impl Engine {
             .filter(|&n| self.tree.contains(n));
         // A held copy the planner has not reached holds the swarm still, so a hold never
         // outlasts its copies.
-        if let Some(copy) = next.filter(|&n| {
-            self.held_copies.contains(&n) && self.planner.frame_plan(n).is_none()
-        }) {
+        if let Some(copy) =
+            next.filter(|&n| self.held_copies.contains(&n) && self.planner.frame_plan(n).is_none())
+        {
             let mut still = self.planner.frame_plan(root).expect("root planned").clone();
             still.depart.fill(0.0);
             self.planner.set_frame_plan(copy, still);

@@ -9,6 +9,11 @@ use super::*;
 /// dozen).
 const SEARCHED_CANDIDATES: u32 = 3;
 
+/// Pixels one frame must relocate drones for above which it is a burst...
+const BURST_PIXELS: usize = 8;
+/// ... and each of its pixels tries this many candidate drones.
+const BURST_CANDIDATES: u32 = 3;
+
 impl Spicomp {
     /// The earliest path index from which each drone is idle everywhere below on the planned
     /// tree (so its motion after that frame may be rewritten without touching other branches).
@@ -96,6 +101,16 @@ impl Spicomp {
             })
             .collect();
         lists.sort_by_key(|(p, list)| (list.len(), *p));
+        // A burst of pixels (a new wave, a whole sprite) shares the budget: fewer candidate
+        // drones each and no step-by-step search, so one frame cannot spend the whole
+        // replan before any pixel is tried (the frame then goes short or waits, but the
+        // frames before it still get planned).
+        let burst = pixels.len() > BURST_PIXELS;
+        let candidates = if burst {
+            BURST_CANDIDATES.min(self.params.relocation_candidates)
+        } else {
+            self.params.relocation_candidates
+        };
         let mut served = 0;
         for (p, list) in lists {
             let q = node.frame.pixels()[p].position;
@@ -104,8 +119,8 @@ impl Spicomp {
                 .filter(|&(i, _)| draft.is_free(i as usize, &parent_positions))
                 .collect();
             let mut pushes_left = MAX_PUSHES_PER_PIXEL;
-            for attempt_index in 0..self.params.relocation_candidates {
-                let search = attempt_index < SEARCHED_CANDIDATES;
+            for attempt_index in 0..candidates {
+                let search = attempt_index < SEARCHED_CANDIDATES && !burst;
                 let Some((i, _)) = sample_weighted(&mut self.rng, &options, self.params.epsilon)
                 else {
                     break;

@@ -79,7 +79,11 @@ impl DemandMap {
     fn bins(&self) -> impl Iterator<Item = (i32, i32)> + '_ {
         self.weights
             .keys()
-            .chain(self.unserved.keys().filter(|b| !self.weights.contains_key(b)))
+            .chain(
+                self.unserved
+                    .keys()
+                    .filter(|b| !self.weights.contains_key(b)),
+            )
             .copied()
     }
 }
@@ -213,16 +217,22 @@ impl Spicomp {
             };
             // Where the straight move is taken, a little to either side.
             let sidestep = 0.5 * reach;
-            let chosen = [to, to + b * sidestep, to - b * sidestep, to + a * sidestep, to - a * sidestep]
-                .into_iter()
-                .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
-                .find(|&p| {
-                    let mv = DelayedMove { to: p, ..mv };
-                    !draft.blocks_open_pixel(p, clearance)
-                        && self
-                            .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
-                            .is_none()
-                });
+            let chosen = [
+                to,
+                to + b * sidestep,
+                to - b * sidestep,
+                to + a * sidestep,
+                to - a * sidestep,
+            ]
+            .into_iter()
+            .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
+            .find(|&p| {
+                let mv = DelayedMove { to: p, ..mv };
+                !draft.blocks_open_pixel(p, clearance)
+                    && self
+                        .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
+                        .is_none()
+            });
             if let Some(to) = chosen {
                 draft.move_to(i, to, 0.0, positions);
                 draft.own.set(i, true);
