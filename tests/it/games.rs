@@ -443,3 +443,36 @@ fn a_flight_verified_in_stretches_gets_the_verdict_of_the_whole() {
         "{last_stretch} of {all_frames} frames kept"
     );
 }
+
+/// A hold is the game freezing for its player: it ends at the longest hold (5 ticks), the
+/// frame it was stuck on let go short and reported, never flown unsafe. Held as long as it
+/// takes (`degrade_after_held: None`), the same game holds longer.
+#[test]
+fn no_hold_outlasts_the_longest_hold() {
+    use swarmcade::controller::{DEFAULT_LONGEST_HOLD, Driver, run_headless};
+    let fly = |limit: Option<u32>| {
+        let mut engine = budgeted_engine("invaders", 1, |c| c.degrade_after_held = limit);
+        run_headless(&mut engine, &mut Driver::Autoplay(1), 300, |_, _| {});
+        engine
+    };
+    let capped = fly(Some(DEFAULT_LONGEST_HOLD));
+    let stats = capped.stats();
+    assert!(stats.pauses > 0, "this game holds at all (else the test guards nothing)");
+    assert!(
+        stats.longest_hold <= DEFAULT_LONGEST_HOLD,
+        "longest hold {} ticks",
+        stats.longest_hold
+    );
+    assert_eq!(
+        stats.held_by_cause.values().sum::<u32>(),
+        stats.pauses,
+        "every held tick has a cause"
+    );
+    assert_only_reported_breaches(&capped);
+    let unbounded = fly(None);
+    assert!(
+        unbounded.stats().longest_hold > DEFAULT_LONGEST_HOLD,
+        "held as long as it takes, the longest hold is {}",
+        unbounded.stats().longest_hold
+    );
+}

@@ -168,3 +168,65 @@ impl Spicomp {
         self.plan.insert(frame, draft.plan);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
+
+    /// A chain root → f1 → f2 of one pixel standing still, shown by drone 0; drone 1 parked
+    /// 5 m behind. Planned.
+    fn planned_chain() -> (FrameTree, Spicomp, Vec<FrameId>) {
+        let pixel = || Frame::new(vec![Pixel::new(Vec3::new(0.0, 0.0, 20.0), Rgb::WHITE)], 1.5);
+        let mut tree = FrameTree::new(pixel().unwrap(), 0, 0.1);
+        let mut chain = vec![tree.root()];
+        for _ in 0..2 {
+            let last = *chain.last().unwrap();
+            let still = vec![TrackedPixel { start: 0, end: 0 }];
+            chain.push(tree.add_child(last, pixel().unwrap(), still).unwrap());
+        }
+        let mut root_plan = FramePlan::holding(
+            vec![Vec3::new(0.0, 0.0, 20.0), Vec3::new(0.0, 5.0, 20.0)],
+            1,
+        );
+        root_plan.assign(0, 0);
+        let mut planner = Spicomp::new(
+            &tree,
+            root_plan,
+            Limits::default(),
+            PlannerParams::default(),
+        );
+        planner.plan(&tree).expect("a still pixel plans");
+        (tree, planner, chain)
+    }
+
+    #[test]
+    fn rollback_restores_motion_and_activity() {
+        let (tree, mut planner, chain) = planned_chain();
+        let f2 = chain[2];
+        let before = planner.plan.get(f2).unwrap().clone();
+        let (own, subtree) = (
+            planner.aux[&f2].own.clone(),
+            planner.aux[&chain[0]].subtree.clone(),
+        );
+        let savepoint = planner.undo_log.len();
+        let moved = Vec3::new(0.5, 5.0, 20.0);
+        planner.write_motion(f2, 1, moved, 0.02);
+        planner.mark_active(&tree, f2, 1);
+        assert_eq!(planner.plan.get(f2).unwrap().positions[1], moved);
+        assert!(planner.aux[&f2].own.get(1) && planner.aux[&chain[0]].subtree.get(1));
+        planner.rollback(savepoint);
+        assert_eq!(planner.plan.get(f2).unwrap(), &before);
+        assert_eq!(planner.aux[&f2].own, own);
+        assert_eq!(planner.aux[&chain[0]].subtree, subtree);
+    }
+
+    #[test]
+    fn earliest_free_is_the_last_frame_a_drone_is_active_on_the_branch() {
+        let (tree, planner, chain) = planned_chain();
+        let path = &chain[..2];
+        let earliest = planner.earliest_free(&tree, chain[2], path);
+        assert_eq!(earliest[0], 1, "the lit drone is busy up to the parent");
+        assert_eq!(earliest[1], 0, "the parked one is free from the root on");
+    }
+}
