@@ -386,6 +386,10 @@ pub struct EngineStats {
     /// Held ticks by the cause that left the buffer dry (the kind of the replan failure
     /// before, see [`PlanError::kind`]).
     pub held_by_cause: std::collections::BTreeMap<String, u32>,
+    /// The pixels each short frame was flown without: `(tick, pixel indices into that frame)`,
+    /// one entry per entry of `short_frames`. [`Engine::unexpected_breaches`] excuses a missing
+    /// or wrong-colour pixel only if it is listed here.
+    pub short_pixels: Vec<(u64, Vec<u32>)>,
 }
 
 /// What one drone failure cost the picture: the frames flown short of pixels from its tick
@@ -706,19 +710,27 @@ impl Engine {
     }
 
     /// The breaches of a flight report other than the pixels missing (or left dark under a
-    /// lost drone) at the frames this engine reports it flew short.
+    /// lost drone) that this engine reports it flew short: a missing or wrong-colour pixel is
+    /// excused only if that very pixel of that very frame is in
+    /// [`EngineStats::short_pixels`].
     pub fn unexpected_breaches<'r>(
         &self,
         report: &'r crate::verify::Report,
     ) -> Vec<&'r crate::verify::Breach> {
-        let short: Vec<u64> = self.stats.short_frames.iter().map(|&(t, _)| t).collect();
+        let short: FxHashSet<(u64, u32)> = self
+            .stats
+            .short_pixels
+            .iter()
+            .flat_map(|(t, pixels)| pixels.iter().map(move |&p| (*t, p)))
+            .collect();
         report
             .breaches
             .iter()
             .filter(|b| {
                 !matches!(b,
-                    crate::verify::Breach::MissingPixel { tick, .. }
-                    | crate::verify::Breach::WrongColor { tick, .. } if short.contains(tick))
+                    crate::verify::Breach::MissingPixel { tick, pixel, .. }
+                    | crate::verify::Breach::WrongColor { tick, pixel, .. }
+                        if short.contains(&(*tick, *pixel as u32)))
             })
             .collect()
     }
@@ -794,6 +806,35 @@ impl Engine {
     /// Makes the next `ticks` replans fail (for testing that the show stays safe and resumes).
     pub fn force_planning_failures(&mut self, ticks: u32) {
         self.forced_failures = ticks;
+    }
+
+    /// A test hook for the step check: corrupts the plan of the frame the next tick will fly,
+    /// moving the drone of its first shown pixel onto the place planned for that drone's
+    /// nearest neighbour (a collision, and a pixel left, as a broken planner might make).
+    /// Returns `(moved, onto)`, or `None` when that frame has no plan yet or shows nothing. With [`EngineConfig::verify_steps`] on, the next tick must refuse the step,
+    /// replan it and hold meanwhile; with it off, the collision is flown.
+    pub fn corrupt_next_step(&mut self) -> Option<(u32, u32)> {
+        let next = self
+            .tree
+            .next_effective(self.tree.root())
+            .filter(|&n| self.tree.contains(n))?;
+        let mut plan = self.planner.frame_plan(next)?.clone();
+        let moved = plan
+            .drone_of
+            .iter()
+            .copied()
+            .find(|&d| d != crate::model::NO_DRONE)?;
+        let at = plan.positions[moved as usize];
+        let onto = (0..plan.drone_count() as u32)
+            .filter(|&d| d != moved)
+            .min_by(|&a, &b| {
+                let da = plan.positions[a as usize].distance(at);
+                let db = plan.positions[b as usize].distance(at);
+                da.total_cmp(&db)
+            })?;
+        plan.positions[moved as usize] = plan.positions[onto as usize];
+        self.planner.set_frame_plan(next, plan);
+        Some((moved, onto))
     }
 
     /// The player chooses `option` (a label of the game's options) now; it takes effect at the
@@ -1000,10 +1041,11 @@ impl Engine {
         self.config.buffer_depth as u64 + 10
     }
 
-    /// Records a frame flown short of `missing` pixels, and whether it was let go short after
-    /// holding too long rather than after a failure.
-    fn note_short_frame(&mut self, tick: u64, missing: usize) {
-        self.stats.short_frames.push((tick, missing));
+    /// Records a frame flown short of the pixels `missing`, and whether it was let go short
+    /// after holding too long rather than after a failure.
+    fn note_short_frame(&mut self, tick: u64, missing: Vec<u32>) {
+        self.stats.short_frames.push((tick, missing.len()));
+        self.stats.short_pixels.push((tick, missing));
         let grace = self.failure_grace();
         let after_failure = self
             .stats
@@ -1097,11 +1139,10 @@ impl Engine {
 
     /// Executes the step from the root to `next` and makes `next` the root.
     fn fly(&mut self, root: FrameId, next: FrameId) {
-        let missing = self
-            .planner
-            .frame_plan(next)
-            .map_or(0, |p| p.unassigned_pixels().count());
-        if missing > 0 {
+        let missing: Vec<u32> = self.planner.frame_plan(next).map_or(Vec::new(), |p| {
+            p.unassigned_pixels().map(|p| p as u32).collect()
+        });
+        if !missing.is_empty() {
             self.note_short_frame(self.tree.node(next).tick, missing);
         }
         let root_node = self.tree.node(root);
@@ -1157,8 +1198,8 @@ impl Engine {
             self.held_copies.insert(f);
         }
         let first = chain[0];
-        let missing = held.unassigned_pixels().count();
-        if missing > 0 {
+        let missing: Vec<u32> = held.unassigned_pixels().map(|p| p as u32).collect();
+        if !missing.is_empty() {
             let tick = self.tree.node(first).tick;
             self.note_short_frame(tick, missing);
         }
