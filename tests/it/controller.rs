@@ -7,7 +7,7 @@ use swarmcade::controller::{Driver, Engine, EngineConfig, InputScript, run_headl
 use swarmcade::game::{
     CanvasConfig, Decision, Entity, Game, KeyBinding, Motion, Sprite, Tag, World,
 };
-use swarmcade::model::Rgb;
+use swarmcade::model::{DroneId, Rgb};
 use swarmcade::motion::Limits;
 
 /// A tiny game: a 2×2 block that slides right while "go" is held (one decision every 2 ticks).
@@ -61,14 +61,22 @@ impl Game for Slider {
     }
 }
 
+/// The slider under a work budget (not the wall clock), so the same seed and presses give the
+/// same show however loaded the machine is.
 fn engine(seed: u64) -> Engine {
-    let config = EngineConfig {
+    engine_with(seed, |_| {})
+}
+
+fn engine_with(seed: u64, tweak: impl FnOnce(&mut EngineConfig)) -> Engine {
+    let mut config = EngineConfig {
         drones: 40,
         seed,
         buffer_depth: 8,
         lead_in_ticks: 4,
         ..EngineConfig::default()
     };
+    config.planner.work_budget = Some(60_000);
+    tweak(&mut config);
     Engine::new(Arc::new(Slider), config).expect("the slider plans")
 }
 
@@ -203,4 +211,186 @@ fn lost_drones_back_out_of_the_display_or_hold_and_the_show_stays_safe() {
         "unexpected breach: {}",
         unexpected[0]
     );
+}
+
+/// With the step check off nothing filters the planner's steps: the flights it plans, presses,
+/// failed replans and a drone loss included, must pass the verifier on their own.
+#[test]
+fn with_the_step_check_off_the_planners_own_flights_are_clean() {
+    for seed in 0..4 {
+        let mut e = engine_with(seed, |c| c.verify_steps = false);
+        let mut driver = Driver::Autoplay(seed);
+        run_headless(&mut e, &mut driver, 12, |_, _| {});
+        e.force_planning_failures(10);
+        run_headless(&mut e, &mut driver, 20, |_, _| {});
+        e.fail_drones(4);
+        run_headless(&mut e, &mut driver, 30, |_, _| {});
+        assert!(e.stats().pauses > 0, "seed {seed}: the swarm held");
+        let report = e.verify_flight();
+        let unexpected = e.unexpected_breaches(&report);
+        assert!(
+            unexpected.is_empty(),
+            "seed {seed}: unexpected breach: {}",
+            unexpected[0]
+        );
+    }
+}
+
+/// The step check refuses a step that would collide: the tick holds instead of flying it, the
+/// step is replanned, and the flown show stays clean. The same corruption with the check off is
+/// flown, and the verifier sees the collision: the corruption is a real one.
+#[test]
+fn the_step_check_refuses_an_unsafe_step_and_the_show_holds() {
+    let corrupted_flight = |verify_steps: bool| {
+        let mut e = engine_with(5, |c| c.verify_steps = verify_steps);
+        for _ in 0..10 {
+            e.tick();
+        }
+        let (moved, onto) = e.corrupt_next_step().expect("the next step is planned");
+        let refused_before = e.stats().rejected_steps;
+        let report = e.tick();
+        (e, report, refused_before, moved, onto)
+    };
+    let (mut e, report, refused_before, moved, onto) = corrupted_flight(true);
+    assert_eq!(e.stats().rejected_steps, refused_before + 1, "refused");
+    assert!(report.paused, "the swarm held instead of flying the step");
+    let refusal = e.stats().last_refusal.clone().expect("a reason");
+    assert!(
+        refusal.contains(&format!("{} ", DroneId(moved))),
+        "the refusal names the moved drone: {refusal}"
+    );
+    for _ in 0..20 {
+        e.tick();
+    }
+    assert!(e.current_tick() > 20, "the show went on");
+    let flight = e.verify_flight();
+    assert!(flight.is_clean(), "{}", flight.verdict_line());
+
+    let (unchecked, report, _, moved, onto) = corrupted_flight(false);
+    assert!(!report.paused, "without the check the step is flown");
+    let flight = unchecked.verify_flight();
+    let (a, b) = (DroneId(moved.min(onto)), DroneId(moved.max(onto)));
+    assert!(
+        flight.breaches.iter().any(|breach| matches!(breach,
+            swarmcade::verify::Breach::Separation { a: x, b: y, .. } if (*x, *y) == (a, b))),
+        "the verifier sees the collision: {}",
+        flight.verdict_line()
+    );
+}
+
+/// While the swarm holds (the buffer ran dry), every lit drone keeps its place and its light
+/// from the last frame to the held one and every dark drone stays dark (on the tick the buffer
+/// is dry, every drone keeps its place; on a held copy the planner has planned, dark drones
+/// may fly on towards the frames it is stuck on), the game's world does not step, and the
+/// frames buffered when the hold began are the ones flown, unchanged, once it ends.
+#[test]
+fn a_hold_keeps_every_drone_still_and_lit_and_the_game_and_its_buffer_waiting() {
+    let mut e = engine(6);
+    // Keep the block moving until the hold (no press after: the path ahead stays as it was),
+    // so a hold that flew on, or let the world step, would show.
+    let go = |e: &mut Engine| {
+        if e.open_decision_tick().is_some() {
+            e.press("go");
+        }
+    };
+    for _ in 0..8 {
+        go(&mut e);
+        e.tick();
+    }
+    e.force_planning_failures(14);
+    let coming = |e: &Engine| {
+        let tree = e.tree();
+        let mut frames = Vec::new();
+        let mut at = tree.root();
+        while let Some(next) = tree.next_effective(at).filter(|&n| tree.contains(n)) {
+            frames.push(tree.node(next).frame.pixels().to_vec());
+            at = next;
+        }
+        frames
+    };
+    let mut buffered_at_hold: Option<Vec<Vec<swarmcade::model::Pixel>>> = None;
+    let mut flown_after_hold = Vec::new();
+    let mut held_ticks = 0;
+    let mut dry_holds = 0;
+    for _ in 0..50 {
+        if buffered_at_hold.is_none() {
+            go(&mut e);
+        }
+        let buffered = coming(&e);
+        // The buffer is dry: this tick holds the formation itself (no planned held copy).
+        let dry = e
+            .tree()
+            .next_effective(e.tree().root())
+            .is_none_or(|n| e.planner().frame_plan(n).is_none());
+        let world_tick = e.current_world().tick;
+        let world_score = e.current_world().score;
+        let report = e.tick();
+        let show = e.show();
+        let (before, now) = (
+            &show.frames[show.frames.len() - 2],
+            &show.frames[show.frames.len() - 1],
+        );
+        if report.paused {
+            held_ticks += 1;
+            buffered_at_hold.get_or_insert(buffered);
+            assert_eq!(
+                e.current_world().tick,
+                world_tick,
+                "tick {}: the world stepped",
+                now.tick
+            );
+            assert_eq!(e.current_world().score, world_score);
+            let (t0, t1) = (before.tick as f64 * show.step, now.tick as f64 * show.step);
+            dry_holds += dry as u32;
+            for (d, track) in show.drones.iter().enumerate() {
+                let (at, lit) = (track.path.position_at(t0), track.color_at(t0));
+                for k in 1..=8 {
+                    let t = t0 + (t1 - t0) * k as f64 / 8.0;
+                    // A dark drone may fly on a planned held copy (the planner uses the hold
+                    // to bring hidden drones on); what the audience sees stands still.
+                    assert!(
+                        (lit.is_dark() && !dry) || track.path.position_at(t).distance(at) < 1e-4,
+                        "tick {}: d{d} moved while holding: {at} at t = {t0:.2} s, {} at {t:.3} s",
+                        now.tick,
+                        track.path.position_at(t)
+                    );
+                    assert_eq!(
+                        track.color_at(t),
+                        lit,
+                        "tick {}: d{d}'s light changed",
+                        now.tick
+                    );
+                }
+            }
+        } else {
+            assert_eq!(
+                e.current_world().tick,
+                world_tick + 1,
+                "the world steps when flying"
+            );
+            if buffered_at_hold.is_some() {
+                flown_after_hold.push(now.pixels.clone());
+            }
+        }
+    }
+    assert!(held_ticks >= 3, "the swarm held ({held_ticks} ticks)");
+    assert!(dry_holds >= 1, "the buffer ran dry ({dry_holds} ticks)");
+    let buffered = buffered_at_hold.expect("a hold");
+    assert!(buffered.len() >= 4, "frames were buffered at the hold");
+    assert!(
+        flown_after_hold.len() >= buffered.len(),
+        "the show went on past the buffered frames"
+    );
+    for (k, frame) in buffered.iter().enumerate() {
+        assert_eq!(
+            &flown_after_hold[k], frame,
+            "buffered frame {k} changed by the hold"
+        );
+    }
+    assert!(
+        buffered.windows(2).any(|w| w[0] != w[1]),
+        "the buffered frames move (the check can tell them apart)"
+    );
+    let report = e.verify_flight();
+    assert!(report.is_clean(), "{}", report.verdict_line());
 }
