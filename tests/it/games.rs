@@ -43,12 +43,15 @@ fn budgeted_engine(name: &str, seed: u64, tweak: impl FnOnce(&mut EngineConfig))
     Engine::new(game, config).expect("the game starts")
 }
 
+/// A demo game at its default drone count under the headless commands' work budget, so the
+/// pressed and the idle flight it is compared with do not depend on how busy the machine is.
 fn engine(game: &Arc<dyn Game>) -> Engine {
-    let config = EngineConfig {
+    let mut config = EngineConfig {
         drones: game.default_drones(),
         seed: 1,
         ..EngineConfig::default()
     };
+    config.planner.work_budget = Some(60_000);
     Engine::new(game.clone(), config).expect("the game starts")
 }
 
@@ -475,4 +478,149 @@ fn no_hold_outlasts_the_longest_hold() {
         "held as long as it takes, the longest hold is {}",
         unbounded.stats().longest_hold
     );
+}
+
+/// With the step check off nothing filters the planner's steps: every demo game (the shapes
+/// scene on several seeds: random frame trees), played by its bot through a drone loss, must
+/// come out clean but for the pixels the engine reports it flew short.
+#[test]
+fn games_flown_without_the_step_check_are_clean() {
+    use swarmcade::controller::{Driver, run_headless};
+    let runs = [
+        ("shapes", 1),
+        ("shapes", 2),
+        ("shapes", 3),
+        ("invaders", 0),
+        ("jumper", 0),
+        ("breakout", 0),
+        ("gun", 0),
+    ];
+    for (name, seed) in runs {
+        let mut engine = budgeted_engine(name, seed, |c| c.verify_steps = false);
+        let mut driver = Driver::Autoplay(seed + 4);
+        run_headless(&mut engine, &mut driver, 60, |_, _| {});
+        engine.fail_drones(10);
+        run_headless(&mut engine, &mut driver, 40, |_, _| {});
+        assert!(
+            engine.current_tick() > 60,
+            "{name} {seed}: the game went on"
+        );
+        let report = engine.verify_flight();
+        let unexpected = engine.unexpected_breaches(&report);
+        assert!(
+            unexpected.is_empty(),
+            "{name} seed {seed}, step check off: unexpected breach: {}",
+            unexpected[0]
+        );
+    }
+}
+
+/// The verifier's missing (or wrong-colour) pixels are, one for one, the pixels the engine
+/// reports it let go short: none it did not report, and none reported that the verifier found
+/// shown.
+#[test]
+fn the_pixels_reported_short_are_the_pixels_the_verifier_finds_missing() {
+    use std::collections::BTreeSet;
+    use swarmcade::controller::{Driver, run_headless};
+    use swarmcade::verify::{Breach, VerifyOptions, verify};
+    let mut engine = budgeted_engine("invaders", 0, |_| {});
+    let mut driver = Driver::Autoplay(4);
+    run_headless(&mut engine, &mut driver, 100, |_, _| {});
+    engine.fail_drones(20);
+    run_headless(&mut engine, &mut driver, 60, |_, _| {});
+    let (show, tracking) = engine.finished_show();
+    let report = verify(
+        &show,
+        &VerifyOptions {
+            tracking,
+            max_reported: usize::MAX,
+            ..VerifyOptions::default()
+        },
+    );
+    assert_eq!(report.breaches.len(), report.counts.total(), "all listed");
+    let found: BTreeSet<(u64, u32)> = report
+        .breaches
+        .iter()
+        .filter_map(|b| match b {
+            Breach::MissingPixel { tick, pixel, .. } | Breach::WrongColor { tick, pixel, .. } => {
+                Some((*tick, *pixel as u32))
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(found.len(), report.counts.total(), "only pixels short");
+    let stats = engine.stats();
+    let reported: BTreeSet<(u64, u32)> = stats
+        .short_pixels
+        .iter()
+        .flat_map(|(t, pixels)| pixels.iter().map(move |&p| (*t, p)))
+        .collect();
+    assert!(!reported.is_empty(), "the loss left pixels short");
+    assert_eq!(found, reported);
+    let per_frame: Vec<(u64, usize)> = stats
+        .short_pixels
+        .iter()
+        .map(|(t, p)| (*t, p.len()))
+        .collect();
+    assert_eq!(
+        per_frame, stats.short_frames,
+        "one list of pixels per short frame"
+    );
+}
+
+/// On a frame flown short after a loss, a pixel the engine did not report short that goes
+/// missing all the same (a broken step, let through with the step check off) is a breach: the
+/// excuse is for the reported pixels, not for the whole tick.
+#[test]
+fn a_pixel_missing_on_a_short_frame_but_not_reported_short_is_unexpected() {
+    use swarmcade::controller::{Driver, run_headless};
+    use swarmcade::verify::Breach;
+    let mut engine = budgeted_engine("invaders", 0, |c| c.verify_steps = false);
+    let mut driver = Driver::Autoplay(4);
+    run_headless(&mut engine, &mut driver, 100, |_, _| {});
+    engine.fail_drones(20);
+    let next_is_short = |e: &Engine| {
+        let tree = e.tree();
+        tree.next_effective(tree.root())
+            .and_then(|n| e.planner().frame_plan(n))
+            .is_some_and(|p| p.unassigned_pixels().next().is_some())
+    };
+    let mut waited = 0;
+    while !next_is_short(&engine) {
+        run_headless(&mut engine, &mut driver, 1, |_, _| {});
+        waited += 1;
+        assert!(waited < 30, "a frame after the loss is short");
+    }
+    let tree = engine.tree();
+    let next = tree.next_effective(tree.root()).unwrap();
+    let plan = engine.planner().frame_plan(next).unwrap();
+    let left = plan
+        .drone_of
+        .iter()
+        .position(|&d| d != swarmcade::model::NO_DRONE)
+        .unwrap();
+    let (moved, _) = engine.corrupt_next_step().expect("planned");
+    assert_eq!(plan_pixel(&engine, next, moved), Some(left));
+    let tick = engine.tree().node(next).tick;
+    engine.tick();
+    let short = engine.stats().short_pixels.last().unwrap();
+    assert_eq!(short.0, tick, "the corrupted frame is reported short");
+    assert!(
+        !short.1.contains(&(left as u32)),
+        "but not of the pixel left"
+    );
+    let report = engine.verify_flight();
+    let unexpected = engine.unexpected_breaches(&report);
+    assert!(
+        unexpected.iter().any(|b| matches!(b,
+            Breach::MissingPixel { tick: t, pixel, .. } | Breach::WrongColor { tick: t, pixel, .. }
+                if *t == tick && *pixel == left)),
+        "pixel {left} of tick {tick} is unexpected: {:?}",
+        unexpected.iter().map(|b| b.to_string()).collect::<Vec<_>>()
+    );
+}
+
+fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> Option<usize> {
+    let p = engine.planner().frame_plan(frame)?.pixel_of[drone as usize];
+    (p != swarmcade::model::NO_PIXEL).then_some(p as usize)
 }
