@@ -146,22 +146,48 @@ fn breaches_on_every_branch(tree: &FrameTree, planner: &Spicomp) -> usize {
     total
 }
 
+/// Of the seeded trees (seeds 0..8), at least this many plan with the backward search.
+/// Measured: 8 of 8 (16 Dec 2026, before the planner rebuild; planning is deterministic,
+/// no time budget); the floor leaves one seed of slack for a planner that samples otherwise,
+/// and a planner that plans fewer fails.
+const SEEDED_TREES_PLANNED: usize = 7;
+/// The same trees planned forward-only. Measured: 5 of 8.
+const SEEDED_TREES_PLANNED_FORWARD_ONLY: usize = 4;
+
+/// A planning failure on these trees is one the planner explains: a frame (named by its tick)
+/// that no drone could reach, or an idle drone boxed in. Anything else is a bug, not a sample
+/// that fell short.
+fn assert_explained(seed: u64, e: &PlanError) {
+    assert!(
+        matches!(e, PlanError::Unreachable { .. } | PlanError::Boxed { .. }),
+        "seed {seed}: not a planning shortfall: {e}"
+    );
+    assert!(e.to_string().contains("tick"), "seed {seed}: {e}");
+}
+
 #[test]
 fn planned_trees_verify_on_every_branch() {
-    // Several seeded trees: most plan (the rest fail with a typed error, covered below), and
-    // every one that plans passes the verifier on every branch.
+    // Several seeded trees: most plan (the rest fail with a typed error), and every one that
+    // plans passes the verifier on every branch.
     let mut planned = 0;
     for seed in 0..8 {
         let tree = random_tree(seed, 7, 10);
         assert!(tree.branches().len() >= 4, "the tree branches");
         let mut planner = planner_for(&tree, 80, seed).unwrap();
-        if planner.plan(&tree).is_ok() {
-            assert_eq!(planner.unplanned(&tree), 0);
-            assert_eq!(breaches_on_every_branch(&tree, &planner), 0, "seed {seed}");
-            planned += 1;
+        match planner.plan(&tree) {
+            Ok(_) => {
+                assert_eq!(planner.unplanned(&tree), 0);
+                assert_eq!(breaches_on_every_branch(&tree, &planner), 0, "seed {seed}");
+                planned += 1;
+            }
+            Err(e) => assert_explained(seed, &e),
         }
     }
-    assert!(planned >= 2, "only {planned} of 8 trees planned");
+    eprintln!("{planned} of 8 seeded trees planned");
+    assert!(
+        planned >= SEEDED_TREES_PLANNED,
+        "only {planned} of 8 trees planned (at least {SEEDED_TREES_PLANNED} did)"
+    );
 }
 
 #[test]
@@ -175,19 +201,23 @@ fn without_the_backward_search_the_forward_search_brings_hidden_drones_and_trees
         let mut params = planner.params().clone();
         params.backward_search = false;
         planner.set_params(params);
-        if let Ok(report) = planner.plan(&tree) {
-            assert_eq!(report.relocations, 0, "seed {seed}: no backward search");
-            assert!(
-                report.steered > 0,
-                "seed {seed}: the dots need steered drones"
-            );
-            assert_eq!(breaches_on_every_branch(&tree, &planner), 0, "seed {seed}");
-            planned += 1;
+        match planner.plan(&tree) {
+            Ok(report) => {
+                assert_eq!(report.relocations, 0, "seed {seed}: no backward search");
+                assert!(
+                    report.steered > 0,
+                    "seed {seed}: the dots need steered drones"
+                );
+                assert_eq!(breaches_on_every_branch(&tree, &planner), 0, "seed {seed}");
+                planned += 1;
+            }
+            Err(e) => assert_explained(seed, &e),
         }
     }
+    eprintln!("{planned} of 8 seeded trees planned forward-only");
     assert!(
-        planned >= 2,
-        "only {planned} of 8 trees planned forward-only"
+        planned >= SEEDED_TREES_PLANNED_FORWARD_ONLY,
+        "only {planned} of 8 trees planned forward-only (at least {SEEDED_TREES_PLANNED_FORWARD_ONLY} did)"
     );
 }
 
@@ -234,22 +264,78 @@ fn an_unreachable_pixel_names_the_pixel_and_the_nearest_drone() {
     assert!(err.to_string().contains("pixel 2"), "{err}");
 }
 
+/// A random small tree, its swarm and its seed, drawn as the property test draws them.
+fn small_case(seed: u64, depth: u32, drones: usize) -> (FrameTree, Spicomp) {
+    let tree = random_tree(seed, depth, 4);
+    // 20 drones or more always cover the 6-pixel opening: no case is skipped.
+    let planner = planner_for(&tree, drones, seed).expect("an initial formation");
+    (tree, planner)
+}
+
+/// Either every branch verifies, or the planner explains why it failed: never an unverified
+/// plan. Returns whether it planned.
+fn plans_and_verifies(seed: u64, depth: u32, drones: usize) -> Result<bool, TestCaseError> {
+    let (tree, mut planner) = small_case(seed, depth, drones);
+    match planner.plan(&tree) {
+        Ok(_) => {
+            prop_assert_eq!(planner.unplanned(&tree), 0);
+            prop_assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
+            Ok(true)
+        }
+        Err(e) => {
+            prop_assert!(
+                matches!(e, PlanError::Unreachable { .. } | PlanError::Boxed { .. }),
+                "not a planning shortfall: {}",
+                e
+            );
+            Ok(false)
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, .. ProptestConfig::default() })]
 
-    /// Random small trees: either every branch verifies, or the planner returns an error —
-    /// never an unverified plan.
+    /// Random small trees: either every branch verifies, or the planner returns an error that
+    /// explains the shortfall — never an unverified plan.
     #[test]
     fn plans_verify_or_fail_clearly(seed in 0u64..10_000, depth in 2u32..6, drones in 20usize..80) {
-        let tree = random_tree(seed, depth, 4);
-        let Ok(mut planner) = planner_for(&tree, drones, seed) else {
-            return Ok(());
-        };
-        match planner.plan(&tree) {
-            Ok(_) => prop_assert_eq!(breaches_on_every_branch(&tree, &planner), 0),
-            Err(e) => prop_assert!(!e.to_string().is_empty()),
+        plans_and_verifies(seed, depth, drones)?;
+    }
+}
+
+/// Cases of the property test's distribution drawn from a fixed seed, so the share that
+/// plans is a number a regression moves.
+const SMALL_CASES: usize = 64;
+/// Of them, at least this many plan. Measured: 55 of 64, 86 % (16 Dec 2026, before the
+/// planner rebuild); the floor, 52 (81 %), leaves three cases of slack.
+const SMALL_CASES_PLANNED: usize = 52;
+
+/// Random small trees plan at least as often as they did when the floor was measured, and
+/// every one that plans verifies.
+#[test]
+fn random_small_trees_plan_at_the_measured_rate() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_0019);
+    let mut planned = 0;
+    let mut failed = Vec::new();
+    for _ in 0..SMALL_CASES {
+        let seed = rng.random_range(0u64..10_000);
+        let depth = rng.random_range(2u32..6);
+        let drones = rng.random_range(20usize..80);
+        match plans_and_verifies(seed, depth, drones) {
+            Ok(true) => planned += 1,
+            Ok(false) => failed.push((seed, depth, drones)),
+            Err(e) => panic!("seed {seed}, depth {depth}, {drones} drones: {e}"),
         }
     }
+    eprintln!(
+        "{planned} of {SMALL_CASES} small trees planned; failed (seed, depth, drones): {failed:?}"
+    );
+    assert!(
+        planned >= SMALL_CASES_PLANNED,
+        "only {planned} of {SMALL_CASES} small trees planned (at least {SMALL_CASES_PLANNED} did); failed: {failed:?}"
+    );
 }
 
 /// Hidden drones wait near where pixels will appear: with demand in the far corner of the sky,
