@@ -673,13 +673,12 @@ mod tests {
     }
 
     #[test]
-    fn five_thousand_drones_plan_quickly() {
+    fn five_thousand_drones_plan() {
+        // How fast is asserted by `benches/export.rs`, not here: a test's verdict must not
+        // depend on how busy the machine is.
         let show = show_at(&wall(100, 30, 1.5, 2000));
-        let start = std::time::Instant::now();
         let (flight, seg) = with_takeoff_and_landing(&show, &FlightOptions::default()).unwrap();
-        let took = start.elapsed();
         assert_eq!(flight.drones.len(), 5000);
-        assert!(took.as_secs_f64() < 2.0, "{took:?}");
         assert!(seg.takeoff[1] < 120.0, "{seg:?}");
     }
 }

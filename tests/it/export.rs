@@ -577,7 +577,13 @@ fn exports_five_thousand_drones() {
         csv.bytes as f64 / 1e6,
         csv.points,
     );
-    assert!(flight_time.as_secs_f64() < 1.0, "{flight_time:?}");
+    // How fast is `benches/export.rs`'s to assert: a test's verdict must not depend on how
+    // busy the machine is.
+    assert!(
+        seg.takeoff[1] > 0.0 && seg.landing[1] > seg.landing[0],
+        "{seg:?}"
+    );
+    assert!(skyc.points > 0 && csv.points > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
