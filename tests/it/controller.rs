@@ -251,7 +251,7 @@ fn the_step_check_refuses_an_unsafe_step_and_the_show_holds() {
         let report = e.tick();
         (e, report, refused_before, moved, onto)
     };
-    let (mut e, report, refused_before, moved, onto) = corrupted_flight(true);
+    let (mut e, report, refused_before, moved, _) = corrupted_flight(true);
     assert_eq!(e.stats().rejected_steps, refused_before + 1, "refused");
     assert!(report.paused, "the swarm held instead of flying the step");
     let refusal = e.stats().last_refusal.clone().expect("a reason");
