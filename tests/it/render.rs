@@ -282,6 +282,12 @@ fn has_program(name: &str) -> bool {
         .is_ok()
 }
 
+/// Whether the tests run in CI (the `CI` environment variable, as CI services set it), where
+/// a missing tool must fail the tests that need it rather than skip them.
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false")
+}
+
 #[test]
 fn video_to_mp4_when_ffmpeg_is_installed() {
     let out = scratch("ring.mp4");
@@ -290,9 +296,23 @@ fn video_to_mp4_when_ffmpeg_is_installed() {
         let e = result.unwrap_err();
         assert!(matches!(e, RenderError::FfmpegMissing));
         assert!(e.to_string().contains("apt-get install ffmpeg"), "{e}");
+        // CI must test the mp4 path: there a missing ffmpeg is a failure, not a skip.
+        assert!(
+            !in_ci(),
+            "CI is set but ffmpeg is not installed, so mp4 recording went untested: \
+             install it (apt-get install ffmpeg; scripts/test does this as root)"
+        );
+        eprintln!(
+            "WARNING: video_to_mp4_when_ffmpeg_is_installed: ffmpeg is not installed, the mp4 \
+             path is NOT tested (apt-get install ffmpeg); in CI this fails"
+        );
         return;
     }
     assert_eq!(result.unwrap().frames, 12);
+    assert!(
+        has_program("ffprobe") || !in_ci(),
+        "CI is set but ffprobe (part of the ffmpeg package) is missing: apt-get install ffmpeg"
+    );
     if has_program("ffprobe") {
         let probe = std::process::Command::new("ffprobe")
             .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
