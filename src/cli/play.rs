@@ -154,7 +154,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         anyhow::bail!(swarmcade::render::RenderError::NoDisplay);
     }
     let game = find_game(&args.game, &args.swarm)?;
-    let mut args = args;
     // A player would rather see a pixel missing for a moment than a frozen game.
     let engine = build_engine(
         game.clone(),
