@@ -810,9 +810,10 @@ impl Engine {
 
     /// A test hook for the step check: corrupts the plan of the frame the next tick will fly,
     /// moving the drone of its first shown pixel onto the place planned for that drone's
-    /// nearest neighbour (a collision, and a pixel left, as a broken planner might make).
-    /// Returns `(moved, onto)`, or `None` when that frame has no plan yet or shows nothing. With [`EngineConfig::verify_steps`] on, the next tick must refuse the step,
-    /// replan it and hold meanwhile; with it off, the collision is flown.
+    /// nearest neighbour (a collision, a jump over the speed limit and a pixel left, as a
+    /// broken planner might plan). Returns `(moved, onto)`, or `None` when that frame has no
+    /// plan yet or shows nothing. With [`EngineConfig::verify_steps`] on, the next tick must
+    /// refuse the step, unplan it and hold meanwhile; with it off, the corruption is flown.
     pub fn corrupt_next_step(&mut self) -> Option<(u32, u32)> {
         let next = self
             .tree
