@@ -460,7 +460,10 @@ fn no_hold_outlasts_the_longest_hold() {
     };
     let capped = fly(Some(DEFAULT_LONGEST_HOLD));
     let stats = capped.stats();
-    assert!(stats.pauses > 0, "this game holds at all (else the test guards nothing)");
+    assert!(
+        stats.pauses > 0,
+        "this game holds at all (else the test guards nothing)"
+    );
     assert!(
         stats.longest_hold <= DEFAULT_LONGEST_HOLD,
         "longest hold {} ticks",
