@@ -152,6 +152,17 @@ impl Game for Gun {
         500
     }
 
+    /// A canvas whose parking holds the swarm.
+    fn resized(&self, drones: usize) -> Option<std::sync::Arc<dyn Game>> {
+        let limits = swarmcade::motion::Limits::default();
+        let spacing = swarmcade::game::CanvasConfig::for_limits(&limits).spacing;
+        Some(std::sync::Arc::new(Gun::for_drones(
+            drones,
+            spacing,
+            limits.safe_distance,
+        )))
+    }
+
     fn init(&self, world: &mut World) {
         let mut gun = Entity::new(GUN, self.waypoint(0), Self::gun_sprite(), Motion::Hopping);
         gun.state = 0;

@@ -154,6 +154,16 @@ impl Game for Shapes {
         1000
     }
 
+    /// The paper's gameplays size the scene to the swarm: a pixel budget of two thirds of the
+    /// drones, as `swarmcade tree` uses.
+    fn resized(&self, drones: usize) -> Option<std::sync::Arc<dyn Game>> {
+        Some(std::sync::Arc::new(Shapes::for_pixels(
+            drones * 2 / 3,
+            2,
+            3,
+        )))
+    }
+
     fn init(&self, world: &mut World) {
         for i in 0..self.shapes {
             let kind = world.random_u64();

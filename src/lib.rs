@@ -20,9 +20,13 @@
 //! * [`game`] is the authoring API: a world of entities, systems and the [`game::Game`] trait.
 //! * [`export`] reads and writes show files (and other show software's formats).
 //! * `render` (cargo feature `render`) draws the swarm with wgpu.
+//! * [`app`] is the whole command line (`play`, `run`, `screenshot`, `record`, …) for any set
+//!   of games: a game crate's `main` is one call, [`app::main`]; [`prelude`] is what a game's
+//!   code needs in one `use`.
 //!
 //! World frame everywhere: metres, seconds, z up, ground at z = 0.
 
+pub mod app;
 pub mod controller;
 pub mod export;
 pub mod game;
@@ -33,3 +37,14 @@ pub mod planner;
 pub mod render;
 pub mod sim;
 pub mod verify;
+
+/// What a game's code needs, in one `use swarmcade::prelude::*;`: the authoring API and the
+/// types its signatures use (glam's vectors, colours, `Arc`).
+pub mod prelude {
+    pub use crate::game::{
+        Decision, Entity, EntityId, Game, KeyBinding, Motion, Sprite, SpritePixel, Tag, World,
+    };
+    pub use crate::model::Rgb;
+    pub use glam::{Vec2, Vec3};
+    pub use std::sync::Arc;
+}

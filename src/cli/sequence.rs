@@ -1,12 +1,12 @@
 //! `swarmcade sequence`: plan, fly and verify a random linear show (Definition 3: no
 //! decisions), the paper's benchmark gameplay without a player.
 
-use super::common::percentiles;
 use crate::games::shapes::Shapes;
 use anyhow::bail;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
+use swarmcade::app::percentiles;
 use swarmcade::controller::{Driver, Engine, EngineConfig, probe_max_pixels, run_headless};
 use swarmcade::export::write_show;
 use swarmcade::motion::Limits;
@@ -54,8 +54,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.buffer == 0 {
         bail!("--buffer 0: the frame buffer needs at least 1 tick (try --buffer 12)");
     }
-    if pixels > super::common::MAX_DRONES || drones.is_some_and(|n| n > super::common::MAX_DRONES) {
-        bail!("at most {} drones (and pixels)", super::common::MAX_DRONES);
+    if pixels > swarmcade::app::MAX_DRONES || drones.is_some_and(|n| n > swarmcade::app::MAX_DRONES)
+    {
+        bail!("at most {} drones (and pixels)", swarmcade::app::MAX_DRONES);
     }
     let scene = Shapes::for_pixels(pixels, 1, 1);
     let drones = match drones {
@@ -77,7 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let verbose = args.verbose;
     run_headless(&mut engine, &mut Driver::Idle, args.ticks, |_, tick| {
         if verbose {
-            super::common::print_troubled_tick(tick);
+            swarmcade::app::print_troubled_tick(tick);
         }
     });
     summarize(&engine, args.ticks, args.export.as_ref())

@@ -60,11 +60,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.options - 1
         );
     }
-    if args.drones > super::common::MAX_DRONES {
+    if args.drones > swarmcade::app::MAX_DRONES {
         bail!(
             "--drones {}: at most {} drones",
             args.drones,
-            super::common::MAX_DRONES
+            swarmcade::app::MAX_DRONES
         );
     }
     let scene = Shapes::for_pixels(args.drones * 2 / 3, args.options, args.decide_every);

@@ -65,6 +65,12 @@ pub trait Game: Send + Sync {
     fn autoplay(&self, _world: &World, decision: &Decision, roll: u64) -> usize {
         (roll % decision.options.len().max(1) as u64) as usize
     }
+    /// This game with its scene sized for a swarm of `drones`, where the scene scales (the
+    /// command line's `--drones N` asks for it); `None`, the default: one scene, flown with
+    /// whatever swarm is given.
+    fn resized(&self, _drones: usize) -> Option<std::sync::Arc<dyn Game>> {
+        None
+    }
 }
 
 /// Advances `world` one tick: the game's update, then the systems in their fixed order.

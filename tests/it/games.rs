@@ -13,7 +13,10 @@ use swarmcade::game::{Game, World, step_world};
 use swarmcade::model::{Pixel, Rgb};
 
 fn game(name: &str) -> Arc<dyn Game> {
-    catalog::by_name(name).unwrap_or_else(|| panic!("no game {name}"))
+    catalog::all()
+        .into_iter()
+        .find(|g| g.name() == name)
+        .unwrap_or_else(|| panic!("no game {name}"))
 }
 
 /// A demo game at its default drone count with the replan time budget lifted, so what the

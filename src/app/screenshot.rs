@@ -2,10 +2,10 @@
 
 use super::common::{EngineArgs, FailArgs, InputArgs, SwarmArgs};
 use super::view::{audience_camera, play_headless};
+use crate::render::{OffscreenRenderer, RenderOptions, Scene, sample_show};
 use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::render::{OffscreenRenderer, RenderOptions, Scene, sample_show};
 
 /// Options of `swarmcade screenshot`.
 #[derive(clap::Args, Debug)]
@@ -38,8 +38,9 @@ pub struct Args {
 }
 
 /// Runs `swarmcade screenshot`.
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
     let engine = play_headless(
+        app,
         &args.game,
         &args.swarm,
         &args.input,
@@ -48,7 +49,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         args.tick,
     )?;
     let (show, _) = engine.finished_show();
-    let t = args.tick.min(engine.current_tick()) as f64 * show.step + 0.02;
+    let t = args.tick.min(engine.current_tick()) as f64 * show.step + super::SCREENSHOT_OFFSET_S;
     let mut drones = Vec::new();
     sample_show(&show, t, &mut drones);
     let options = RenderOptions {

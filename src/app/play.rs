@@ -1,14 +1,14 @@
 //! `swarmcade play`: a game in a window, driven by the keyboard, the engine ticking in real
 //! time and the renderer drawing every drone where its trajectory has it at that instant.
 
-use super::common::{Clock, EngineArgs, FailArgs, SwarmArgs, build_engine, find_game, percentiles};
+use super::common::{Clock, EngineArgs, FailArgs, SwarmArgs, build_engine, percentiles};
 use super::view::view_bounds;
+use crate::controller::Engine;
+use crate::game::Game;
+use crate::render::{DroneVisual, RenderOptions, WindowApp, run_window, sample_show};
 use glam::Vec3;
 use std::process::ExitCode;
 use std::sync::Arc;
-use swarmcade::controller::Engine;
-use swarmcade::game::Game;
-use swarmcade::render::{DroneVisual, RenderOptions, WindowApp, run_window, sample_show};
 
 /// Options of `swarmcade play`.
 #[derive(clap::Args, Debug)]
@@ -46,8 +46,8 @@ impl Drop for PlayApp {
     fn drop(&mut self) {
         if let Some(path) = &self.skyc {
             let (show, _) = self.engine.finished_show();
-            let options = swarmcade::export::SkycOptions::default();
-            match swarmcade::export::write_skyc(&show, path, &options) {
+            let options = crate::export::SkycOptions::default();
+            match crate::export::write_skyc(&show, path, &options) {
                 Ok(_) => println!("wrote {}", path.display()),
                 Err(e) => eprintln!("error: {e}"),
             }
@@ -149,11 +149,12 @@ impl WindowApp for PlayApp {
 }
 
 /// Runs `swarmcade play`.
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    if !swarmcade::render::display_available() {
-        anyhow::bail!(swarmcade::render::RenderError::NoDisplay);
+pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
+    // A wrong name is the first thing to say, display or not.
+    let game = app.find_game(&args.game, args.swarm.drones)?;
+    if !crate::render::display_available() {
+        anyhow::bail!(crate::render::RenderError::NoDisplay);
     }
-    let game = find_game(&args.game, &args.swarm)?;
     let mut args = args;
     // A player would rather see a pixel missing for a moment than a frozen game.
     args.engine.degrade_after.get_or_insert(5);

@@ -1,12 +1,13 @@
 //! Options several commands share, spelled the same everywhere, and the helpers behind them.
 
 use anyhow::{Context, bail};
+
+use crate::controller::{Driver, Engine, EngineConfig, InputScript, probe_max_pixels};
+use crate::game::Game;
+use crate::motion::Limits;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
-use swarmcade::controller::{Driver, Engine, EngineConfig, InputScript, probe_max_pixels};
-use swarmcade::game::Game;
-use swarmcade::motion::Limits;
 
 /// How many drones: a count, or a ratio to the most pixels in a frame.
 #[derive(clap::Args, Debug, Clone)]
@@ -37,13 +38,13 @@ pub struct InputArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct EngineArgs {
     /// Frame buffer depth in ticks.
-    #[arg(long, default_value_t = swarmcade::controller::DEFAULT_BUFFER_DEPTH)]
+    #[arg(long, default_value_t = crate::controller::DEFAULT_BUFFER_DEPTH)]
     pub buffer: u32,
     /// Largest frame tree accepted.
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, default_value_t = DEFAULT_TREE_LIMIT)]
     pub tree_limit: usize,
     /// Planner trials per frame before backtracking (Trial_max).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = DEFAULT_TRIAL_MAX)]
     pub trial_max: u32,
     /// Turn SPICOMP's backward search (RelocateHidden) off.
     #[arg(long)]
@@ -63,7 +64,7 @@ pub struct EngineArgs {
     #[arg(long, conflicts_with = "budget_ms")]
     pub trial_budget: Option<u32>,
     /// After holding this many ticks in a row, let frames go short of pixels the planner cannot
-    /// serve so the game goes on (degraded, reported, safe). Default: 5 for `play`; the
+    /// serve so the game goes on (degraded, reported, safe). Default: 5 for `play` ([`PLAY_DEGRADE_AFTER`]); the
     /// headless commands hold as long as it takes (every flown frame complete).
     #[arg(long)]
     pub degrade_after: Option<u32>,
@@ -74,9 +75,9 @@ impl InputArgs {
     pub fn driver(&self, game: &dyn Game) -> anyhow::Result<Driver> {
         if let Some(path) = &self.inputs {
             let script = InputScript::read(path)?;
-            let mut world = swarmcade::game::World::new(1, 1, 0);
+            let mut world = crate::game::World::new(1, 1, 0);
             let (c, r) = game.canvas_size();
-            world = swarmcade::game::World::new(c, r, world.random_u64());
+            world = crate::game::World::new(c, r, world.random_u64());
             game.init(&mut world);
             let mut valid: Vec<&str> = Vec::new();
             for t in 0..64 {
@@ -87,7 +88,7 @@ impl InputArgs {
                         }
                     }
                 }
-                swarmcade::game::step_world(game, &mut world, None);
+                crate::game::step_world(game, &mut world, None);
                 let _ = t;
             }
             if !valid.is_empty() {
@@ -152,7 +153,7 @@ pub fn play_with_failures(
     driver: &mut Driver,
     failures: &FailArgs,
     ticks: u64,
-    mut each: impl FnMut(&Engine, &swarmcade::controller::TickReport),
+    mut each: impl FnMut(&Engine, &crate::controller::TickReport),
 ) {
     for _ in 0..ticks {
         if engine.is_over() {
@@ -170,7 +171,7 @@ pub fn play_with_failures(
 }
 
 /// Prints a tick whose replan failed or that held, and why (the `--verbose` line).
-pub fn print_troubled_tick(tick: &swarmcade::controller::TickReport) {
+pub fn print_troubled_tick(tick: &crate::controller::TickReport) {
     if tick.missed || tick.paused {
         println!(
             "tick {}: {:.1} ms{}{}",
@@ -189,28 +190,22 @@ pub fn print_troubled_tick(tick: &swarmcade::controller::TickReport) {
     }
 }
 
-/// Finds a game by name, with the list of names when there is none; with `--drones`, a game
-/// whose scene scales (`shapes`, `gun`) is sized for the swarm.
-pub fn find_game(name: &str, swarm: &SwarmArgs) -> anyhow::Result<Arc<dyn Game>> {
-    let found = match swarm.drones {
-        Some(drones) => crate::games::sized_for(name, drones),
-        None => crate::games::by_name(name),
-    };
-    match found {
-        Some(g) => Ok(g),
-        None => {
-            let names: Vec<&str> = crate::games::all().iter().map(|g| g.name()).collect();
-            bail!("no game called `{name}` (games: {})", names.join(", "))
-        }
-    }
-}
-
 /// The largest swarm accepted (the largest show flown had about 15,900 drones).
 pub const MAX_DRONES: usize = 100_000;
 
 /// Conflict queries per tick's replan for the headless commands: about 70 ms of planning on
 /// this project's 2-core machine, inside the 100 ms tick (see docs/experiments.md).
 pub const DEFAULT_WORK_BUDGET: u64 = 60_000;
+
+/// The largest frame tree accepted by default (`--tree-limit`).
+pub const DEFAULT_TREE_LIMIT: usize = 4000;
+
+/// Planner trials per frame before backtracking by default (`--trial-max`, Trial_max).
+pub const DEFAULT_TRIAL_MAX: u32 = 20;
+
+/// `play`'s `--degrade-after` default: after this many held ticks in a row a frame may go short
+/// of pixels, since a player would rather see a pixel missing for a moment than a frozen game.
+pub const PLAY_DEGRADE_AFTER: u32 = 5;
 
 /// What stops each tick's replan when neither `--budget-ms` nor `--trial-budget` says.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]

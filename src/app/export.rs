@@ -1,11 +1,11 @@
 //! `swarmcade export`: a show file to Skybrush (`.skyc`) or a CSV zip, with take-off and landing.
 
+use crate::export::{
+    CsvOptions, ExportSummary, FlightOptions, SkycOptions, read_show, write_csv_zip, write_skyc,
+};
 use anyhow::Context as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::export::{
-    CsvOptions, ExportSummary, FlightOptions, SkycOptions, read_show, write_csv_zip, write_skyc,
-};
 
 /// The file formats `swarmcade export` writes.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

@@ -10,7 +10,7 @@ pub struct Args {
 }
 
 /// Refuses: this build has no renderer.
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
+pub fn run(_app: &super::App, _args: Args) -> anyhow::Result<ExitCode> {
     anyhow::bail!(
         "this build has no renderer: rebuild with the default features (cargo build --release) to play, take screenshots or record"
     )

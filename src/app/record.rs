@@ -2,10 +2,10 @@
 
 use super::common::{EngineArgs, FailArgs, InputArgs, SwarmArgs};
 use super::view::{audience_camera, play_headless};
+use crate::export::{SkycOptions, write_skyc};
+use crate::render::{RenderOptions, record_video, sample_show};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::export::{SkycOptions, write_skyc};
-use swarmcade::render::{RenderOptions, record_video, sample_show};
 
 /// Options of `swarmcade record`.
 #[derive(clap::Args, Debug)]
@@ -44,7 +44,7 @@ pub struct Args {
 }
 
 /// Runs `swarmcade record`.
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         anyhow::bail!(
             "--seconds {}: give a positive length, e.g. --seconds 10",
@@ -53,6 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     let ticks = (args.seconds * 10.0).ceil() as u64 + 1;
     let engine = play_headless(
+        app,
         &args.game,
         &args.swarm,
         &args.input,

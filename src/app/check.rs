@@ -2,9 +2,9 @@
 //! summary, the first breaches (one line each) and the verdict line last; exits 0 when clean,
 //! 1 on any breach (and 2, through `main`, when the file cannot be read).
 
+use crate::verify::{VerifyOptions, verify};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::verify::{VerifyOptions, verify};
 
 /// Options of `swarmcade check`.
 #[derive(clap::Args, Debug)]
@@ -20,7 +20,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // The error's own message already names the file, line and field (and its cause), so it
     // goes on without its source chain, which main would print a second time.
-    let show = swarmcade::export::read_show(&args.file).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let show = crate::export::read_show(&args.file).map_err(|e| anyhow::anyhow!("{e}"))?;
     let report = verify(&show, &VerifyOptions::default());
     println!("file: {}", args.file.display());
     println!("{}", report.summary());

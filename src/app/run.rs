@@ -1,12 +1,12 @@
 //! `swarmcade run`: play a game headless and report planning figures and the verdict.
 
 use super::common::{
-    Clock, EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, find_game, percentiles,
+    Clock, EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, percentiles,
     play_with_failures,
 };
+use crate::export::write_show;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::export::write_show;
 
 /// Options of `swarmcade run`.
 #[derive(clap::Args, Debug)]
@@ -36,8 +36,8 @@ pub struct Args {
 }
 
 /// Runs `swarmcade run`.
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let game = find_game(&args.game, &args.swarm)?;
+pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
+    let game = app.find_game(&args.game, args.swarm.drones)?;
     let mut driver = args.input.driver(game.as_ref())?;
     let mut engine = build_engine(
         game.clone(),
@@ -67,6 +67,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             }
         },
     );
+    let world = engine.current_world();
+    if engine.is_over() {
+        println!("score {}; game over at tick {}", world.score, world.tick);
+    } else {
+        println!(
+            "score {}; the game goes on after tick {}",
+            world.score,
+            engine.current_tick()
+        );
+    }
     if let Some(why) = &engine.stats().last_refusal {
         println!("last step refused by the verifier: {why}");
     }
@@ -107,7 +117,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if let Some(path) = &args.skyc {
         let (show, _) = engine.finished_show();
-        swarmcade::export::write_skyc(&show, path, &swarmcade::export::SkycOptions::default())?;
+        crate::export::write_skyc(&show, path, &crate::export::SkycOptions::default())?;
         println!("wrote {}", path.display());
     }
     for (tick, lost) in &stats.failures {
@@ -158,7 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 }
 
 /// One line on what a failure cost the picture.
-fn describe_shortfall(f: &swarmcade::controller::FailureShortfall) -> String {
+fn describe_shortfall(f: &crate::controller::FailureShortfall) -> String {
     match f.last_short {
         None => format!(
             "failure at tick {} ({} drones): no frame short of pixels",
