@@ -1,7 +1,47 @@
 use super::sprite::Sprite;
 use crate::model::Rgb;
 use glam::Vec2;
+use std::any::Any;
+use std::fmt;
 use std::sync::Arc;
+
+/// A game's own typed state, boxed in the world: cloned with it, so it branches with it.
+trait StateSlot: Send + Sync {
+    fn clone_box(&self) -> Box<dyn StateSlot>;
+    fn as_any(&self) -> &dyn Any;
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+    fn debug(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result;
+}
+
+impl<T: Any + Clone + Send + Sync + fmt::Debug> StateSlot for T {
+    fn clone_box(&self) -> Box<dyn StateSlot> {
+        Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
+        self
+    }
+    fn debug(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+/// The boxed state, cloneable and printable.
+struct GameStateBox(Box<dyn StateSlot>);
+
+impl Clone for GameStateBox {
+    fn clone(&self) -> GameStateBox {
+        GameStateBox(self.0.clone_box())
+    }
+}
+
+impl fmt::Debug for GameStateBox {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.debug(f)
+    }
+}
 
 /// Handle of an entity; never reused within a world.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -60,7 +100,8 @@ pub struct Entity {
     pub despawn_offscreen: bool,
     /// Draw order: higher layers win where pixels would overlap.
     pub layer: i32,
-    /// A free integer for the game's own state (e.g. a phase or a counter).
+    /// A free integer for this entity's own state (e.g. its points or a countdown); state of
+    /// the whole game belongs in [`World::set_state`].
     pub state: i64,
 }
 
@@ -149,6 +190,7 @@ pub struct World {
     next_id: u32,
     rng: u64,
     score_display: Option<(EntityId, Rgb, i64)>,
+    state: Option<GameStateBox>,
 }
 
 impl World {
@@ -164,7 +206,26 @@ impl World {
             next_id: 0,
             rng: seed ^ 0x9e37_79b9_7f4a_7c15,
             score_display: None,
+            state: None,
         }
+    }
+
+    /// Sets the game's own state: any `Clone` type (lives, a phase, a direction, counters).
+    /// It is cloned with the world, so each branch of the frame tree has its own, and read
+    /// back with [`World::state`] / [`World::state_mut`] of the same type. Replaces any
+    /// state set before.
+    pub fn set_state<T: Any + Clone + Send + Sync + fmt::Debug>(&mut self, state: T) {
+        self.state = Some(GameStateBox(Box::new(state)));
+    }
+
+    /// The game's state set with [`World::set_state`], if it is a `T`.
+    pub fn state<T: Any>(&self) -> Option<&T> {
+        self.state.as_ref()?.0.as_any().downcast_ref()
+    }
+
+    /// Mutable access to the game's state, if it is a `T`.
+    pub fn state_mut<T: Any>(&mut self) -> Option<&mut T> {
+        self.state.as_mut()?.0.as_any_mut().downcast_mut()
     }
 
     /// Canvas size in cells.
@@ -357,6 +418,20 @@ mod tests {
         w.get_mut(a).unwrap().position.x = 25.0;
         w.run_despawn();
         assert!(w.get(a).is_none() && w.get(b).is_some());
+    }
+
+    #[test]
+    fn typed_state_branches_with_the_world() {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Lives(u8);
+        let mut w = World::new(4, 4, 9);
+        assert_eq!(w.state::<Lives>(), None);
+        w.set_state(Lives(3));
+        let mut branch = w.clone();
+        branch.state_mut::<Lives>().unwrap().0 -= 1;
+        assert_eq!(w.state::<Lives>(), Some(&Lives(3)));
+        assert_eq!(branch.state::<Lives>(), Some(&Lives(2)));
+        assert_eq!(w.state::<u32>(), None, "another type is not the state");
     }
 
     #[test]

@@ -188,6 +188,16 @@ fn save(image: &RgbaImage, path: &Path) -> Result<(), SnapshotError> {
     })
 }
 
+/// Reads a PNG (a screenshot a command wrote, say) to compare with [`check_snapshot`].
+pub fn read_png(path: &Path) -> Result<RgbaImage, SnapshotError> {
+    Ok(image::open(path)
+        .map_err(|e| SnapshotError::Image {
+            path: path.to_path_buf(),
+            detail: e.to_string(),
+        })?
+        .to_rgba8())
+}
+
 /// Whether `UPDATE_SNAPSHOTS` asks to bless references (set and not "0").
 pub fn updating() -> bool {
     std::env::var_os("UPDATE_SNAPSHOTS").is_some_and(|v| v != "0" && !v.is_empty())
@@ -214,12 +224,7 @@ pub fn check_snapshot(
             actual: actual_path,
         });
     }
-    let expected = image::open(reference)
-        .map_err(|e| SnapshotError::Image {
-            path: reference.to_path_buf(),
-            detail: e.to_string(),
-        })?
-        .to_rgba8();
+    let expected = read_png(reference)?;
     if expected.dimensions() != actual.dimensions() {
         save(actual, &actual_path)?;
         return Err(SnapshotError::Size {

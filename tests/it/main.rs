@@ -7,4 +7,6 @@ mod planner;
 mod reliability;
 #[cfg(feature = "render")]
 mod render;
+#[cfg(feature = "render")]
+mod starter;
 mod verify;
