@@ -86,3 +86,22 @@ pub fn step_world(game: &dyn Game, world: &mut World, option: Option<usize>) {
     world.run_score_display();
     world.tick += 1;
 }
+
+/// Plays the game's autoplay bot on the bare world — no frame tree, no planning, no drones —
+/// for up to `ticks` ticks from [`Game::init`] with `seed`, stopping at game over: the quick
+/// check of a game's rules and its bot (the bot's roll is the tick). Returns the last world.
+pub fn bot_plays(game: &dyn Game, seed: u64, ticks: u64) -> World {
+    let (columns, rows) = game.canvas_size();
+    let mut world = World::new(columns, rows, seed);
+    game.init(&mut world);
+    for _ in 0..ticks {
+        if world.game_over {
+            break;
+        }
+        let option = game
+            .decision(&world)
+            .map(|d| game.autoplay(&world, &d, world.tick));
+        step_world(game, &mut world, option);
+    }
+    world
+}

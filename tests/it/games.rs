@@ -9,7 +9,7 @@ pub(crate) mod catalog;
 use glam::{Vec2, Vec3};
 use std::sync::Arc;
 use swarmcade::controller::{Engine, EngineConfig};
-use swarmcade::game::{Game, World, step_world};
+use swarmcade::game::{Game, World};
 use swarmcade::model::{Pixel, Rgb};
 
 fn game(name: &str) -> Arc<dyn Game> {
@@ -225,20 +225,7 @@ fn breakout_left_moves_the_paddle_left() {
 
 /// Plays a game's bot on the bare world (no planning) for `ticks` ticks.
 fn bot_plays(name: &str, ticks: u64) -> World {
-    let g = game(name);
-    let (columns, rows) = g.canvas_size();
-    let mut world = World::new(columns, rows, 7);
-    g.init(&mut world);
-    for _ in 0..ticks {
-        if world.game_over {
-            break;
-        }
-        let option = g
-            .decision(&world)
-            .map(|d| g.autoplay(&world, &d, world.tick));
-        step_world(g.as_ref(), &mut world, option);
-    }
-    world
+    swarmcade::game::bot_plays(game(name).as_ref(), 7, ticks)
 }
 
 #[test]

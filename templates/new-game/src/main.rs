@@ -174,23 +174,13 @@ impl Game for Catch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmcade::game::step_world;
+    use swarmcade::game::{bot_plays, step_world};
 
     #[test]
     fn a_caught_star_scores_and_three_misses_end_the_game() {
-        let mut world = World::new(COLUMNS, ROWS, 1);
-        Catch.init(&mut world);
-        let mut caught = 0;
-        for _ in 0..2000 {
-            if world.game_over {
-                break;
-            }
-            // Chase every star: the bot's choice at each decision.
-            let option = Catch.decision(&world).map(|d| Catch.autoplay(&world, &d, 0));
-            step_world(&Catch, &mut world, option);
-            caught = world.score;
-        }
-        assert!(caught >= 3, "the bot catches stars (caught {caught})");
+        // The bot, on the bare world (no drones): it chases every star.
+        let world = bot_plays(&Catch, 1, 600);
+        assert!(world.score >= 10, "the bot catches stars (caught {})", world.score);
         // Standing still misses every star that does not fall into the basket.
         let mut still = World::new(COLUMNS, ROWS, 1);
         Catch.init(&mut still);
