@@ -32,6 +32,11 @@ pub struct InputArgs {
     /// Let the game's bot play, with this seed.
     #[arg(long)]
     pub autoplay: Option<u64>,
+    /// How often the bot acts on each of its two chances before a decision, N/M: at the
+    /// default 1/2 about a quarter of its choices go unmade (the decision's default, as a
+    /// hesitating player's); 1/1 makes every choice.
+    #[arg(long, default_value = "1/2", requires = "autoplay")]
+    pub autoplay_odds: crate::controller::PressOdds,
 }
 
 /// Engine tuning.
@@ -96,7 +101,16 @@ impl InputArgs {
             }
             Ok(Driver::Script(script))
         } else if let Some(seed) = self.autoplay {
-            Ok(Driver::Autoplay(seed))
+            Ok(
+                if self.autoplay_odds == crate::controller::PressOdds::HESITANT {
+                    Driver::Autoplay(seed)
+                } else {
+                    Driver::AutoplayWith {
+                        state: seed,
+                        odds: self.autoplay_odds,
+                    }
+                },
+            )
         } else {
             Ok(Driver::Idle)
         }

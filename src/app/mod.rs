@@ -133,7 +133,9 @@ impl App {
         let program = args
             .first()
             .and_then(|a| std::path::Path::new(a).file_stem())
-            .map_or("swarmcade".to_string(), |s| s.to_string_lossy().into_owned());
+            .map_or("swarmcade".to_string(), |s| {
+                s.to_string_lossy().into_owned()
+            });
         let program: &'static str = Box::leak(program.into_boxed_str());
         let parsed = Cli::command()
             .name(program)

@@ -12,7 +12,7 @@
 
 mod script;
 
-pub use script::{Driver, InputScript, ScriptError, run_headless};
+pub use script::{Driver, InputScript, PressOdds, ScriptError, run_headless};
 
 use crate::game::{CanvasConfig, Game, SkyCanvas, World, step_world};
 use crate::model::{DecisionVariable, Frame, FrameError, FrameId, FramePlan, FrameTree, Show};

@@ -122,6 +122,57 @@ impl InputScript {
     }
 }
 
+/// How often the autoplay bot acts on a chance to press: `presses` times in `of`.
+///
+/// The bot has two chances per decision (the two ticks before it); on each it presses its
+/// choice with these odds, so at the default [`PressOdds::HESITANT`] (1 in 2) about a quarter
+/// of its choices are never made and the decision takes its default option, as a hesitating
+/// player's would. [`PressOdds::ALWAYS`] makes every choice, at the first chance.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct PressOdds {
+    /// Chances taken…
+    pub presses: u64,
+    /// …out of this many.
+    pub of: u64,
+}
+
+impl PressOdds {
+    /// 1 in 2 (the default): about a quarter of the bot's choices go unmade.
+    pub const HESITANT: PressOdds = PressOdds { presses: 1, of: 2 };
+    /// Every chance: the bot makes every choice.
+    pub const ALWAYS: PressOdds = PressOdds { presses: 1, of: 1 };
+
+    /// Whether a roll takes the chance.
+    fn take(self, roll: u64) -> bool {
+        roll % self.of.max(1) < self.presses
+    }
+}
+
+impl Default for PressOdds {
+    fn default() -> PressOdds {
+        PressOdds::HESITANT
+    }
+}
+
+impl std::str::FromStr for PressOdds {
+    type Err = String;
+
+    /// `N/M` (N chances in M, 0 ≤ N ≤ M, M ≥ 1), e.g. `1/2` or `1/1`.
+    fn from_str(text: &str) -> Result<PressOdds, String> {
+        let bad =
+            || format!("`{text}` is not odds N/M with 0 <= N <= M and M >= 1, e.g. 1/2 or 1/1");
+        let (n, m) = text.split_once('/').ok_or_else(bad)?;
+        let (presses, of): (u64, u64) = (
+            n.trim().parse().map_err(|_| bad())?,
+            m.trim().parse().map_err(|_| bad())?,
+        );
+        if of == 0 || presses > of {
+            return Err(bad());
+        }
+        Ok(PressOdds { presses, of })
+    }
+}
+
 /// Who plays a headless game.
 #[derive(Clone, Debug)]
 pub enum Driver {
@@ -130,8 +181,16 @@ pub enum Driver {
     /// A script of timed presses.
     Script(InputScript),
     /// The game's autoplay bot, seeded: it decides each decision late, within the tick or two
-    /// before it, as a person reacting to the screen would.
+    /// before it, as a person reacting to the screen would, and hesitates
+    /// ([`PressOdds::HESITANT`]: about a quarter of its choices go unmade).
     Autoplay(u64),
+    /// The autoplay bot with the odds of acting on each chance set.
+    AutoplayWith {
+        /// The seed, then the bot's random state.
+        state: u64,
+        /// How often it acts on a chance to press.
+        odds: PressOdds,
+    },
 }
 
 impl Driver {
@@ -146,20 +205,23 @@ impl Driver {
                     }
                 }
             }
-            Driver::Autoplay(state) => {
-                // The bot decides late, as a player reacting to the screen does: only once the
-                // open decision is at most a tick away, so every option stays in the frame tree
-                // until then (the planner's demanding case).
-                let due = engine.open_decision_tick().is_some_and(|t| t <= tick + 1);
-                let roll = splitmix(state);
-                if due
-                    && roll.is_multiple_of(2)
-                    && let Some(option) = engine.autoplay_choice(splitmix(state))
-                {
-                    engine.press(option);
-                }
-            }
+            Driver::Autoplay(state) => autoplay(engine, tick, state, PressOdds::HESITANT),
+            Driver::AutoplayWith { state, odds } => autoplay(engine, tick, state, *odds),
         }
+    }
+}
+
+/// The bot decides late, as a player reacting to the screen does: only once the open decision
+/// is at most a tick away, so every option stays in the frame tree until then (the planner's
+/// demanding case); on each such tick it acts with `odds`.
+fn autoplay(engine: &mut Engine, tick: u64, state: &mut u64, odds: PressOdds) {
+    let due = engine.open_decision_tick().is_some_and(|t| t <= tick + 1);
+    let roll = splitmix(state);
+    if due
+        && odds.take(roll)
+        && let Some(option) = engine.autoplay_choice(splitmix(state))
+    {
+        engine.press(option);
     }
 }
 
@@ -192,6 +254,24 @@ pub fn run_headless(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn press_odds_parse_and_the_default_is_one_in_two() {
+        assert_eq!("1/2".parse::<PressOdds>(), Ok(PressOdds::HESITANT));
+        assert_eq!(
+            " 3 / 4 ".parse::<PressOdds>(),
+            Ok(PressOdds { presses: 3, of: 4 })
+        );
+        for bad in ["2/1", "1/0", "half", "1/x"] {
+            let e = bad.parse::<PressOdds>().unwrap_err();
+            assert!(e.contains(bad), "{e}");
+        }
+        let taken = (0..1000u64)
+            .filter(|&r| PressOdds::HESITANT.take(r))
+            .count();
+        assert_eq!(taken, 500);
+        assert!((0..100u64).all(|r| PressOdds::ALWAYS.take(r)));
+    }
 
     #[test]
     fn parses_lines_and_comments() {
