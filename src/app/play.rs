@@ -1,19 +1,24 @@
-//! `swarmcade play`: a game in a window, driven by the keyboard, the engine ticking in real
-//! time and the renderer drawing every drone where its trajectory has it at that instant.
+//! `play`: a game in a window, driven by the keyboard. The engine runs on its own thread at
+//! the tick rate (a replan never stops the drawing); the window draws, at the display's rate,
+//! every drone where the latest flown trajectories have it at that instant.
 
 use super::common::{Clock, EngineArgs, FailArgs, SwarmArgs, build_engine, percentiles};
 use super::view::view_bounds;
 use crate::controller::Engine;
 use crate::game::Game;
+use crate::model::{DroneTrack, Show};
+use crate::motion::Trajectory;
 use crate::render::{DroneVisual, RenderOptions, WindowApp, run_window, sample_show};
 use glam::Vec3;
 use std::process::ExitCode;
-use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
-/// Options of `swarmcade play`.
+/// Options of `play`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The game (see `swarmcade games`).
+    /// The game (see `games`).
     pub game: String,
     #[command(flatten)]
     swarm: SwarmArgs,
@@ -21,163 +26,405 @@ pub struct Args {
     engine: EngineArgs,
     #[command(flatten)]
     failures: FailArgs,
-    /// When the window closes, export the flown show to Skybrush (.skyc).
+    /// When the window closes, export the flown show to Skybrush (.skyc). Only then is the
+    /// whole flight kept in memory; otherwise memory stays flat however long the game.
     #[arg(long)]
     skyc: Option<std::path::PathBuf>,
 }
 
-/// The running game as the window sees it.
-struct PlayApp {
-    game: Arc<dyn Game>,
-    swarm: SwarmArgs,
-    engine_args: EngineArgs,
-    engine: Engine,
-    failures: FailArgs,
-    /// Show time at the last call, and the wall-clock time it corresponds to.
-    show_time: f64,
-    last_now: Option<f64>,
+/// Show time against the wall clock; paused, it stands still.
+#[derive(Copy, Clone, Debug)]
+struct ShowClock {
+    /// Show time at `since`.
+    base: f64,
+    since: Instant,
     paused: bool,
-    drones: Vec<DroneVisual>,
-    skyc: Option<std::path::PathBuf>,
 }
 
-impl Drop for PlayApp {
-    /// The window closed: export what was flown, if asked to.
-    fn drop(&mut self) {
-        if let Some(path) = &self.skyc {
-            let (show, _) = self.engine.finished_show();
-            let options = crate::export::SkycOptions::default();
-            match crate::export::write_skyc(&show, path, &options) {
-                Ok(_) => println!("wrote {}", path.display()),
-                Err(e) => eprintln!("error: {e}"),
+impl ShowClock {
+    fn start() -> ShowClock {
+        ShowClock {
+            base: 0.0,
+            since: Instant::now(),
+            paused: false,
+        }
+    }
+
+    fn now(&self) -> f64 {
+        if self.paused {
+            self.base
+        } else {
+            self.base + self.since.elapsed().as_secs_f64()
+        }
+    }
+
+    fn toggle_pause(&mut self) {
+        self.base = self.now();
+        self.since = Instant::now();
+        self.paused = !self.paused;
+    }
+}
+
+/// What the engine thread last flew, for the window to draw.
+struct Flown {
+    /// The recent flight: every drone's trajectory and lights over the last second or so.
+    show: Show,
+    /// Show time up to which the flight is planned (the window draws no further).
+    until: f64,
+    /// The engine's overlay lines.
+    lines: Vec<String>,
+}
+
+/// What the two threads share.
+struct Shared {
+    clock: ShowClock,
+    flown: Option<Flown>,
+}
+
+fn lock(shared: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
+    // A panicked engine thread leaves the data as it was: still fine to read.
+    shared.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// From the window to the engine thread.
+enum ToEngine {
+    Key(String),
+    Pause,
+    Restart,
+}
+
+/// How a game went, for the line printed on exit.
+struct Summary {
+    score: i64,
+    tick: u64,
+    over: bool,
+    held: u32,
+    misses: u32,
+    latency_median: f64,
+    presses: usize,
+}
+
+/// Frame times in a fixed histogram (0.1 ms buckets up to 1 s): flat memory, any length.
+struct FrameTimes {
+    buckets: Vec<u32>,
+    count: u64,
+    last: Option<Instant>,
+}
+
+impl FrameTimes {
+    const BUCKET_MS: f64 = 0.1;
+
+    fn new() -> FrameTimes {
+        FrameTimes {
+            buckets: vec![0; 10_001],
+            count: 0,
+            last: None,
+        }
+    }
+
+    fn record(&mut self, now: Instant) {
+        if let Some(last) = self.last {
+            let ms = now.duration_since(last).as_secs_f64() * 1e3;
+            let i = ((ms / Self::BUCKET_MS) as usize).min(self.buckets.len() - 1);
+            self.buckets[i] += 1;
+            self.count += 1;
+        }
+        self.last = Some(now);
+    }
+
+    /// The 99th percentile frame time in ms (the upper edge of its bucket).
+    fn p99_ms(&self) -> f64 {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let want = (self.count as f64 * 0.99).ceil() as u64;
+        let mut seen = 0u64;
+        for (i, &n) in self.buckets.iter().enumerate() {
+            seen += n as u64;
+            if seen >= want {
+                return (i + 1) as f64 * Self::BUCKET_MS;
             }
         }
+        self.buckets.len() as f64 * Self::BUCKET_MS
     }
 }
 
-impl PlayApp {
-    fn restart(&mut self) {
-        if let Ok(engine) = build_engine(
-            self.game.clone(),
-            &self.swarm,
-            &self.engine_args,
-            600,
-            Clock::Live,
-            true,
-        ) {
-            self.engine = engine;
-            self.show_time = 0.0;
-        }
-    }
+/// The window side: draws what the engine thread flew, forwards keys to it.
+struct PlayApp {
+    title: String,
+    shared: Arc<Mutex<Shared>>,
+    to_engine: Sender<ToEngine>,
+    bounds: (Vec3, Vec3),
+    drones: Vec<DroneVisual>,
+    frames: Arc<Mutex<FrameTimes>>,
 }
 
 impl WindowApp for PlayApp {
     fn title(&self) -> String {
-        format!("swarmcade — {}", self.game.title())
+        self.title.clone()
     }
 
-    fn scene(&mut self, now: f64) -> (Vec<DroneVisual>, Vec<String>) {
-        let dt = self
-            .last_now
-            .map_or(0.0, |last| (now - last).clamp(0.0, 0.25));
-        self.last_now = Some(now);
-        if !self.paused {
-            self.show_time += dt;
+    fn scene(&mut self, _now: f64) -> (Vec<DroneVisual>, Vec<String>) {
+        let p99 = {
+            let mut frames = self.frames.lock().unwrap_or_else(|e| e.into_inner());
+            frames.record(Instant::now());
+            frames.p99_ms()
+        };
+        let shared = lock(&self.shared);
+        let mut lines = Vec::new();
+        if let Some(flown) = &shared.flown {
+            // Never past what is flown: a late engine holds the picture, it does not guess.
+            let t = shared.clock.now().min(flown.until);
+            sample_show(&flown.show, t, &mut self.drones);
+            lines.extend(flown.lines.iter().cloned());
         }
-        let step = self.engine.config().step;
-        // Keep the flight one step ahead of the clock, so the step being drawn is planned.
-        while !self.paused
-            && !self.engine.is_over()
-            && self.engine.current_tick() as f64 * step <= self.show_time
-        {
-            let due = self.failures.due(self.engine.current_tick());
-            if due > 0 {
-                self.engine.fail_drones(due);
-            }
-            self.engine.tick();
-        }
-        sample_show(self.engine.show(), self.show_time, &mut self.drones);
-        let stats = self.engine.stats();
-        let (median, p99, _) = percentiles(&stats.planning_ms);
-        let last = stats.planning_ms.last().copied().unwrap_or(0.0);
-        let (latency, _, _) = percentiles(&stats.latencies);
-        let mut lines = vec![
-            format!(
-                "{}  score {}",
-                self.game.title(),
-                self.engine.current_world().score
-            ),
-            format!("planning {last:.1} ms (median {median:.1}, p99 {p99:.1})"),
-            format!(
-                "misses {}  held ticks {}  tree {} frames",
-                stats.misses,
-                stats.pauses,
-                self.engine.tree().len()
-            ),
-            format!(
-                "hidden drones {}  input latency {latency:.2} s",
-                stats.hidden_drones.last().copied().unwrap_or(0)
-            ),
-        ];
-        let keys: Vec<String> = self
-            .game
-            .key_bindings()
-            .iter()
-            .map(|b| format!("{} {}", b.key, b.option))
-            .collect();
-        lines.push(format!("keys: {}  P pause  R restart", keys.join("  ")));
-        if self.paused {
-            lines.push("paused".into());
+        lines.push(format!(
+            "frame time p99 {p99:.1} ms (the display's refresh is 16.7 ms at 60 Hz)"
+        ));
+        if shared.clock.paused {
+            lines.push("paused (P to go on)".into());
         }
         (self.drones.clone(), lines)
     }
 
     fn key(&mut self, key: &str) {
-        match key {
-            "P" => self.paused = !self.paused,
-            "R" => self.restart(),
-            _ => {
-                let at = self.show_time;
-                self.engine.press_key(key, at);
-            }
-        }
+        let message = match key {
+            "P" => ToEngine::Pause,
+            "R" => ToEngine::Restart,
+            _ => ToEngine::Key(key.to_string()),
+        };
+        // The engine thread gone (it failed) is reported when the window closes.
+        let _ = self.to_engine.send(message);
     }
 
     fn bounds(&self) -> (Vec3, Vec3) {
-        view_bounds(&self.engine)
+        self.bounds
     }
 }
 
-/// Runs `swarmcade play`.
+/// The recent stretch of a show: from the last waypoint and light key at or before `from` on.
+fn recent(show: &Show, from: f64) -> Show {
+    let drones = show
+        .drones
+        .iter()
+        .map(|d| {
+            let waypoints = d.path.waypoints();
+            let first = waypoints.partition_point(|w| w.t <= from).saturating_sub(1);
+            let path =
+                Trajectory::new(waypoints[first..].to_vec()).unwrap_or_else(|_| d.path.clone());
+            let key = d.lights.partition_point(|k| k.t <= from).saturating_sub(1);
+            DroneTrack {
+                path,
+                lights: d.lights[key..].to_vec(),
+            }
+        })
+        .collect();
+    Show {
+        step: show.step,
+        limits: show.limits,
+        drones,
+        frames: Vec::new(),
+    }
+}
+
+/// The engine's overlay lines, each figure with what is normal for it.
+fn overlay_lines(engine: &Engine, title: &str) -> Vec<String> {
+    let stats = engine.stats();
+    let (median, p99, _) = percentiles(&stats.planning_ms);
+    let (latency, _, _) = percentiles(&stats.latencies);
+    let keys: Vec<String> = engine
+        .game()
+        .key_bindings()
+        .iter()
+        .map(|b| format!("{} {}", b.key, b.option))
+        .collect();
+    vec![
+        format!(
+            "{title}  score {}  tick {}",
+            engine.current_world().score,
+            engine.current_tick()
+        ),
+        format!(
+            "planning median {median:.1} ms, p99 {p99:.1} ms (within the 100 ms tick is on time)"
+        ),
+        format!(
+            "late replans {}  held ticks {} (the swarm waits safely; 0 is best)",
+            stats.misses, stats.pauses
+        ),
+        format!(
+            "input latency {latency:.2} s (press to picture; the game's decision cadence, 0.1-0.7 s)"
+        ),
+        format!(
+            "tree {} frames  hidden drones {}",
+            engine.tree().len(),
+            stats.hidden_drones.last().copied().unwrap_or(0)
+        ),
+        format!("keys: {}  P pause  R restart", keys.join("  ")),
+    ]
+}
+
+/// Everything the engine thread needs to (re)start the game.
+struct EngineSetup {
+    game: Arc<dyn Game>,
+    swarm: SwarmArgs,
+    engine: EngineArgs,
+    failures: FailArgs,
+    skyc: Option<std::path::PathBuf>,
+}
+
+impl EngineSetup {
+    fn build(&self) -> anyhow::Result<Engine> {
+        build_engine(
+            self.game.clone(),
+            &self.swarm,
+            &self.engine,
+            600,
+            Clock::Live,
+            self.skyc.is_some(),
+        )
+    }
+}
+
+/// The engine thread: ticks at the tick rate, one tick ahead of the show clock so the step
+/// being drawn is always flown, and publishes the recent flight after every tick. Returns when
+/// the window hangs up.
+fn run_engine(
+    setup: EngineSetup,
+    mut engine: Engine,
+    shared: Arc<Mutex<Shared>>,
+    from_window: Receiver<ToEngine>,
+) -> (Engine, Summary) {
+    let title = setup.game.title();
+    let step = engine.config().step;
+    let publish = |engine: &Engine, shared: &Mutex<Shared>| {
+        let until = engine.current_tick() as f64 * step;
+        let flown = Flown {
+            show: recent(engine.show(), until - 1.0),
+            until,
+            lines: overlay_lines(engine, title),
+        };
+        lock(shared).flown = Some(flown);
+    };
+    publish(&engine, &shared);
+    loop {
+        let clock = lock(&shared).clock;
+        let wait = if clock.paused || engine.is_over() {
+            Duration::from_millis(100)
+        } else {
+            let due = (engine.current_tick() as f64 - 1.0) * step;
+            Duration::from_secs_f64((due - clock.now()).clamp(0.0, step))
+        };
+        match from_window.recv_timeout(wait) {
+            Ok(ToEngine::Key(key)) => {
+                engine.press_key(&key, clock.now());
+            }
+            Ok(ToEngine::Pause) => lock(&shared).clock.toggle_pause(),
+            Ok(ToEngine::Restart) => match setup.build() {
+                Ok(fresh) => {
+                    engine = fresh;
+                    lock(&shared).clock = ShowClock::start();
+                    publish(&engine, &shared);
+                }
+                Err(e) => eprintln!("error: cannot restart: {e}"),
+            },
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        loop {
+            let clock = lock(&shared).clock;
+            if clock.paused
+                || engine.is_over()
+                || (engine.current_tick() as f64 - 1.0) * step > clock.now()
+            {
+                break;
+            }
+            let due = setup.failures.due(engine.current_tick());
+            if due > 0 {
+                engine.fail_drones(due);
+            }
+            engine.tick();
+            publish(&engine, &shared);
+        }
+    }
+    let stats = engine.stats();
+    let (latency_median, _, _) = percentiles(&stats.latencies);
+    let summary = Summary {
+        score: engine.current_world().score,
+        tick: engine.current_tick(),
+        over: engine.is_over(),
+        held: stats.pauses,
+        misses: stats.misses,
+        latency_median,
+        presses: stats.latencies.len(),
+    };
+    (engine, summary)
+}
+
+/// Runs `play`.
 pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
     // A wrong name is the first thing to say, display or not.
     let game = app.find_game(&args.game, args.swarm.drones)?;
     if !crate::render::display_available() {
         anyhow::bail!(crate::render::RenderError::NoDisplay);
     }
-    let mut args = args;
+    let mut engine_args = args.engine;
     // A player would rather see a pixel missing for a moment than a frozen game.
-    args.engine.degrade_after.get_or_insert(5);
-    let engine = build_engine(
-        game.clone(),
-        &args.swarm,
-        &args.engine,
-        600,
-        Clock::Live,
-        true,
-    )?;
-    let app = PlayApp {
-        game,
+    engine_args
+        .degrade_after
+        .get_or_insert(super::PLAY_DEGRADE_AFTER);
+    let setup = EngineSetup {
+        game: game.clone(),
         swarm: args.swarm,
-        engine_args: args.engine,
-        engine,
+        engine: engine_args,
         failures: args.failures,
-        show_time: 0.0,
-        last_now: None,
-        paused: false,
-        drones: Vec::new(),
-        skyc: args.skyc,
+        skyc: args.skyc.clone(),
     };
-    run_window(Box::new(app), RenderOptions::default())?;
+    let engine = setup.build()?;
+    let bounds = view_bounds(&engine);
+    let shared = Arc::new(Mutex::new(Shared {
+        clock: ShowClock::start(),
+        flown: None,
+    }));
+    let (to_engine, from_window) = mpsc::channel();
+    let frames = Arc::new(Mutex::new(FrameTimes::new()));
+    let engine_thread = {
+        let shared = shared.clone();
+        std::thread::Builder::new()
+            .name("engine".into())
+            .spawn(move || run_engine(setup, engine, shared, from_window))?
+    };
+    let window = PlayApp {
+        title: format!("swarmcade — {}", game.title()),
+        shared,
+        to_engine,
+        bounds,
+        drones: Vec::new(),
+        frames: frames.clone(),
+    };
+    // Closing the window drops the app and with it the channel: the engine thread ends.
+    let shown = run_window(Box::new(window), RenderOptions::default());
+    let (engine, summary) = engine_thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("the engine thread panicked"))?;
+    shown?;
+    let frames = frames.lock().unwrap_or_else(|e| e.into_inner());
+    println!(
+        "{}: score {}, {} at tick {}; held ticks {}, late replans {}; input latency median {:.2} s over {} presses; frame time p99 {:.1} ms over {} frames",
+        game.name(),
+        summary.score,
+        if summary.over { "game over" } else { "quit" },
+        summary.tick,
+        summary.held,
+        summary.misses,
+        summary.latency_median,
+        summary.presses,
+        frames.p99_ms(),
+        frames.count
+    );
+    if let Some(path) = &args.skyc {
+        let (show, _) = engine.finished_show();
+        crate::export::write_skyc(&show, path, &crate::export::SkycOptions::default())?;
+        println!("wrote {}", path.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
