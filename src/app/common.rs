@@ -314,3 +314,85 @@ pub fn percentiles(values: &[f64]) -> (f64, f64, f64) {
     let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
     (at(0.5), at(0.99), v[v.len() - 1])
 }
+
+/// Checks, before any work, that the folder an output file goes in exists: the error names the
+/// missing folder and the option, not a temporary file written on the way.
+pub fn check_output_folder(path: &std::path::Path, option: &str) -> anyhow::Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => return Ok(()),
+    };
+    if !folder.is_dir() {
+        bail!(
+            "{option} {}: the folder {} does not exist (create it first)",
+            path.display(),
+            folder.display()
+        );
+    }
+    Ok(())
+}
+
+/// What a game asks of the planner, for the start of `run`: the hopping pixels per tick (each
+/// needs a hidden drone waiting where it lands), which sprites hop, found by playing the bot on
+/// the bare world for up to `ticks` ticks with `seed`.
+pub fn hops_line(game: &dyn Game, seed: u64, ticks: u64) -> String {
+    use crate::game::{Motion, World, step_world};
+    use std::collections::BTreeMap;
+    let (columns, rows) = game.canvas_size();
+    let mut world = World::new(columns, rows, seed);
+    game.init(&mut world);
+    let cells = |w: &World| -> BTreeMap<crate::game::EntityId, (glam::Vec2, usize, String)> {
+        w.entities()
+            .iter()
+            .filter(|e| e.motion == Motion::Hopping && !e.sprite.pixels.is_empty())
+            .map(|e| {
+                (
+                    e.id,
+                    (
+                        e.position.round(),
+                        e.sprite.pixels.len(),
+                        format!("{:?}", e.tag),
+                    ),
+                )
+            })
+            .collect()
+    };
+    let mut before = cells(&world);
+    let mut per_tick: Vec<f64> = Vec::new();
+    let mut by_sprite: BTreeMap<String, usize> = BTreeMap::new();
+    for _ in 0..ticks {
+        if world.game_over {
+            break;
+        }
+        let option = game
+            .decision(&world)
+            .map(|d| game.autoplay(&world, &d, world.tick));
+        step_world(game, &mut world, option);
+        let now = cells(&world);
+        let mut hops = 0;
+        for (id, (at, pixels, tag)) in &now {
+            if before.get(id).is_none_or(|(was, _, _)| was != at) {
+                hops += pixels;
+                *by_sprite.entry(tag.clone()).or_default() += pixels;
+            }
+        }
+        per_tick.push(hops as f64);
+        before = now;
+    }
+    let (median, _, max) = percentiles(&per_tick);
+    let mut sprites: Vec<(String, usize)> = by_sprite.into_iter().collect();
+    sprites.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let named: Vec<String> = sprites
+        .iter()
+        .map(|(tag, n)| format!("{tag} {n}"))
+        .collect();
+    format!(
+        "hopping pixels per tick (the bot on the bare world, {} ticks): median {median:.0}, max {max:.0}{}",
+        per_tick.len(),
+        if named.is_empty() {
+            "; no sprite hops".to_string()
+        } else {
+            format!("; hops by sprite tag: {}", named.join(", "))
+        }
+    )
+}

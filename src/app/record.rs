@@ -51,6 +51,14 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
             args.seconds
         );
     }
+    // A folder of PNG frames (`DIR/`) is created; a video file's folder must exist.
+    let frames_folder = args.out.as_os_str().to_string_lossy().ends_with('/') || args.out.is_dir();
+    if !frames_folder {
+        super::common::check_output_folder(&args.out, "--out")?;
+    }
+    if let Some(path) = &args.skyc {
+        super::common::check_output_folder(path, "--skyc")?;
+    }
     let ticks = (args.seconds * 10.0).ceil() as u64 + 1;
     let engine = play_headless(
         app,

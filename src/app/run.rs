@@ -37,6 +37,12 @@ pub struct Args {
 
 /// Runs `swarmcade run`.
 pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
+    if let Some(path) = &args.export {
+        super::common::check_output_folder(path, "--export")?;
+    }
+    if let Some(path) = &args.skyc {
+        super::common::check_output_folder(path, "--skyc")?;
+    }
     let game = app.find_game(&args.game, args.swarm.drones)?;
     let mut driver = args.input.driver(game.as_ref())?;
     let mut engine = build_engine(
@@ -54,6 +60,15 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         drones,
         args.engine.buffer,
         args.ticks
+    );
+    println!(
+        "frame tree at the start: {} frames (limit {})",
+        engine.tree().len(),
+        args.engine.tree_limit
+    );
+    println!(
+        "{}",
+        super::common::hops_line(game.as_ref(), args.swarm.seed, args.ticks.min(600))
     );
     let verbose = args.verbose;
     play_with_failures(

@@ -39,6 +39,7 @@ pub struct Args {
 
 /// Runs `swarmcade screenshot`.
 pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
+    super::common::check_output_folder(&args.out, "--out")?;
     let engine = play_headless(
         app,
         &args.game,

@@ -314,7 +314,10 @@ impl World {
         (self.random_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
 
-    /// Shows the score in drone pixels with its top-left at `at`.
+    /// Shows the score in drone pixels ([`Sprite::number`]: 3×5 digits, 4 cells apart), the
+    /// bottom-left cell of its first digit at `at` (cells, y up, as every sprite's offset
+    /// (0, 0)): on the top rows of a canvas `rows` high, `at.y = rows - 5`. It is redrawn
+    /// whenever the score changes.
     pub fn show_score(&mut self, at: Vec2, color: Rgb) {
         let sprite = Arc::new(Sprite::number(self.score, color));
         let id = self.spawn(Entity::new(Tag::Score, at, sprite, Motion::Hopping).on_layer(10));

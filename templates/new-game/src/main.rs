@@ -11,8 +11,8 @@ fn main() -> std::process::ExitCode {
 
 const COLUMNS: u32 = 16;
 const ROWS: u32 = 14;
-/// Stars start on this row; the score is shown above it.
-const SKY_TOP: f32 = 8.0;
+/// Stars start on this row; the score is shown above it (rows 9 to 13).
+const SKY_TOP: f32 = 7.0;
 /// The basket's width in cells, and the row it sits on.
 const BASKET_WIDTH: i32 = 3;
 const BASKET_Y: f32 = 1.0;
@@ -90,7 +90,8 @@ impl Game for Catch {
         let basket = Sprite::from_rows(&["#.#", "###"], |_| Rgb::new(120, 200, 255));
         let at = Vec2::new(6.0, BASKET_Y);
         world.spawn(Entity::new(BASKET, at, Arc::new(basket), Motion::Tracked));
-        world.show_score(Vec2::new(0.0, ROWS as f32 - 1.0), Rgb::WHITE);
+        // Digits are 5 cells tall, placed by their bottom-left cell: the top rows of the sky.
+        world.show_score(Vec2::new(0.0, ROWS as f32 - 5.0), Rgb::WHITE);
         Self::drop_star(world);
     }
 
