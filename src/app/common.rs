@@ -322,6 +322,13 @@ pub fn check_output_folder(path: &std::path::Path, option: &str) -> anyhow::Resu
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => return Ok(()),
     };
+    if folder.exists() && !folder.is_dir() {
+        bail!(
+            "{option} {}: {} is a file, not a folder",
+            path.display(),
+            folder.display()
+        );
+    }
     if !folder.is_dir() {
         bail!(
             "{option} {}: the folder {} does not exist (create it first)",

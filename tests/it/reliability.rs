@@ -544,14 +544,45 @@ fn failed_exports_leave_no_file_behind() {
     refused(
         &dir,
         &with("missing/x.show"),
-        &["missing/x.show: No such file"],
+        &["--export missing/x.show: the folder missing does not exist"],
     );
     refused(
         &dir,
         &with("plain/x.show"),
-        &["plain/x.show: Not a directory"],
+        &["--export plain/x.show: plain is a file, not a folder"],
     );
     refused(&dir, &with("folder"), &["folder: Is a directory"]);
+    // Videos and screenshots name the missing folder (not a temporary file), before any work.
+    refused(
+        &dir,
+        &[
+            "record",
+            "shapes",
+            "--seconds",
+            "1",
+            "--out",
+            "missing/x.mp4",
+        ],
+        &["--out missing/x.mp4: the folder missing does not exist"],
+    );
+    refused(
+        &dir,
+        &[
+            "screenshot",
+            "shapes",
+            "--tick",
+            "1",
+            "--out",
+            "missing/x.png",
+        ],
+        &["--out missing/x.png: the folder missing does not exist"],
+    );
+    // A wrong game name is said first, display or not.
+    refused(
+        &dir,
+        &["play", "nosuchgame"],
+        &["no game called `nosuchgame` (games: shapes, invaders"],
+    );
     refused(
         &dir,
         &[
