@@ -101,12 +101,15 @@ impl Breakout {
     }
 
     /// The paddle: keeps the direction chosen at the last decision, stopping at the walls.
-    fn move_paddle(world: &mut World, option: Option<usize>) {
+    fn move_paddle(world: &mut World, chosen: Option<&str>) {
         let Some(paddle) = world.entities_mut().iter_mut().find(|e| e.tag == PADDLE) else {
             return;
         };
-        if let Some(o) = option {
-            paddle.state = [0, -1, 1][o];
+        match chosen {
+            Some("left") => paddle.state = -1,
+            Some("right") => paddle.state = 1,
+            Some(_) => paddle.state = 0,
+            None => {}
         }
         let x = paddle.position.x + paddle.state as f32 * PADDLE_SPEED;
         let x = x.clamp(1.0, RIGHT_WALL - PADDLE_WIDTH as f32);
@@ -301,8 +304,8 @@ impl Game for Breakout {
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
-        Self::move_paddle(world, option);
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
+        Self::move_paddle(world, chosen);
         Self::move_ball(world);
         Self::rebuild(world);
     }

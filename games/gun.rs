@@ -176,14 +176,14 @@ impl Game for Gun {
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
         let Some(&id) = world.with_tag(GUN).first() else {
             return;
         };
         if world.tick + 1 < WARM_UP_TICKS {
             return;
         }
-        if option == Some(1) && world.with_tag(BULLET).len() < MAX_BULLETS {
+        if chosen == Some("fire") && world.with_tag(BULLET).len() < MAX_BULLETS {
             let gun = world.get(id).expect("the gun exists");
             // Out of the apex: the bullet's lower pixel sits just above it.
             let at = gun.position + Vec2::new(1.0, 6.0);

@@ -123,18 +123,21 @@ impl Invaders {
 
     /// The ship keeps the direction chosen at the last decision (fire keeps it too) and stops
     /// at the edges; fire launches a bullet from its nose.
-    fn move_ship(world: &mut World, option: Option<usize>) {
+    fn move_ship(world: &mut World, chosen: Option<&str>) {
         let loaded = Self::gun_loaded(world);
         let Some(ship) = world.entities_mut().iter_mut().find(|e| e.tag == SHIP) else {
             return;
         };
-        if let Some(o @ 0..=2) = option {
-            ship.state = [0, -1, 1][o];
+        match chosen {
+            Some("stay") => ship.state = 0,
+            Some("left") => ship.state = -1,
+            Some("right") => ship.state = 1,
+            _ => {}
         }
         let x = (ship.position.x + ship.state as f32 * SHIP_SPEED)
             .clamp(0.0, COLUMNS as f32 - SHIP_WIDTH);
         ship.velocity = Vec2::new(x - ship.position.x, 0.0);
-        if option == Some(3) && loaded {
+        if chosen == Some("fire") && loaded {
             // Spawned one step back: the movement system puts it just above the nose.
             let at = Vec2::new((x + 2.0).round(), SHIP_Y + 3.0 - BULLET_SPEED);
             let sprite = Arc::new(Sprite::dot(Rgb::new(255, 255, 200)));
@@ -353,9 +356,9 @@ impl Game for Invaders {
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
         Self::shield(world);
-        Self::move_ship(world, option);
+        Self::move_ship(world, chosen);
         Self::march(world);
         Self::drop_bombs(world);
     }

@@ -241,17 +241,21 @@ impl Jumper {
             let hero = w.first_tagged(HERO).map(|h| h.velocity);
             (hero, w.score)
         };
-        outcome(1) != outcome(0)
+        outcome("jump") != outcome("run")
     }
 
     /// Jumping, falling, landing on solids and bumping into them from below.
-    fn move_hero(world: &mut World, option: Option<usize>) {
+    fn move_hero(world: &mut World, chosen: Option<&str>) {
         let standing = Self::standing(world);
         let solids = Self::solids(world);
         let hero = world.first_tagged(HERO).expect("hero");
         let (id, y) = (hero.id, hero.position.y);
         let vy = if standing {
-            if option == Some(1) { JUMP_SPEED } else { 0.0 }
+            if chosen == Some("jump") {
+                JUMP_SPEED
+            } else {
+                0.0
+            }
         } else {
             (hero.velocity.y - GRAVITY).max(-MAX_FALL)
         };
@@ -419,9 +423,9 @@ impl Game for Jumper {
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
         Self::shield(world);
-        Self::move_hero(world, option);
+        Self::move_hero(world, chosen);
         Self::extend_level(world);
         Self::paint_floor(world);
     }

@@ -132,6 +132,9 @@ impl Shapes {
     }
 }
 
+/// The options of a decision: wait, then one fire option per group of shapes.
+const LABELS: [&str; 6] = ["wait", "fire", "fire 2", "fire 3", "fire 4", "fire 5"];
+
 impl Game for Shapes {
     fn name(&self) -> &'static str {
         "shapes"
@@ -181,14 +184,15 @@ impl Game for Shapes {
         if self.options < 2 || !world.tick.is_multiple_of(self.decide_every) {
             return None;
         }
-        const LABELS: [&str; 6] = ["wait", "fire", "fire 2", "fire 3", "fire 4", "fire 5"];
         Some(Decision {
             options: LABELS[..self.options.min(LABELS.len())].to_vec(),
             default: 0,
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
+        // "fire N" fires from the N-th group of shapes; "wait" (option 0) fires nothing.
+        let option = chosen.and_then(|c| LABELS.iter().position(|&l| l == c));
         let shapes = world.with_tag(Tag::Enemy);
         let t = world.tick;
         for (i, &id) in shapes.iter().enumerate() {

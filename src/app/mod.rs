@@ -15,7 +15,7 @@
 //! #     fn default_drones(&self) -> usize { 20 }
 //! #     fn init(&self, _world: &mut World) {}
 //! #     fn decision(&self, _world: &World) -> Option<Decision> { None }
-//! #     fn update(&self, _world: &mut World, _option: Option<usize>) {}
+//! #     fn update(&self, _world: &mut World, _chosen: Option<&'static str>) {}
 //! #     fn key_bindings(&self) -> Vec<KeyBinding> { Vec::new() }
 //! # }
 //! fn main() -> std::process::ExitCode {

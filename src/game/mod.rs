@@ -54,9 +54,10 @@ pub trait Game: Send + Sync {
     fn init(&self, world: &mut World);
     /// The options the player has at this world's tick, or `None` when there is no decision.
     fn decision(&self, world: &World) -> Option<Decision>;
-    /// Advances the game logic one tick. `option` is the index of the chosen option when this
-    /// tick was a decision tick. Runs before movement, collisions and despawn.
-    fn update(&self, world: &mut World, option: Option<usize>);
+    /// Advances the game logic one tick. `chosen` is the option chosen (one of the labels
+    /// [`Game::decision`] offered for this world) when this tick was a decision tick, `None`
+    /// otherwise. Runs before movement, collisions and despawn.
+    fn update(&self, world: &mut World, chosen: Option<&'static str>);
     /// Called by the collision system for every pair of overlapping entities with colliders.
     fn on_collision(&self, _world: &mut World, _a: EntityId, _b: EntityId) {}
     /// Keys and the options they choose.
@@ -74,8 +75,11 @@ pub trait Game: Send + Sync {
 }
 
 /// Advances `world` one tick: the game's update, then the systems in their fixed order.
+/// `option` is the index of the chosen option of this world's [`Game::decision`]; the game's
+/// `update` gets the option itself.
 pub fn step_world(game: &dyn Game, world: &mut World, option: Option<usize>) {
-    game.update(world, option);
+    let chosen = option.and_then(|i| game.decision(world)?.options.get(i).copied());
+    game.update(world, chosen);
     world.run_movement();
     for (a, b) in world.collisions() {
         if world.get(a).is_some() && world.get(b).is_some() {

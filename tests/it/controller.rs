@@ -44,11 +44,11 @@ impl Game for Slider {
             default: 0,
         })
     }
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
         let id = world.with_tag(Tag::Player)[0];
         let e = world.get_mut(id).unwrap();
-        e.velocity = match option {
-            Some(1) => Vec2::new(0.3, 0.0),
+        e.velocity = match chosen {
+            Some("go") => Vec2::new(0.3, 0.0),
             Some(_) => Vec2::ZERO,
             None => e.velocity,
         };

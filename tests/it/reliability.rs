@@ -835,7 +835,7 @@ impl Game for Block {
             default: 0,
         })
     }
-    fn update(&self, _world: &mut World, _option: Option<usize>) {}
+    fn update(&self, _world: &mut World, _chosen: Option<&'static str>) {}
     fn key_bindings(&self) -> Vec<KeyBinding> {
         Vec::new()
     }

@@ -102,12 +102,15 @@ impl Game for Catch {
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
         let Some(state) = world.state_mut::<State>() else {
             return;
         };
-        if let Some(option) = option {
-            state.heading = [0.0, -1.0, 1.0][option];
+        match chosen {
+            Some("left") => state.heading = -1.0,
+            Some("right") => state.heading = 1.0,
+            Some(_) => state.heading = 0.0,
+            None => {}
         }
         let heading = state.heading;
         // The basket glides the way it was sent, stopping at the edges.
