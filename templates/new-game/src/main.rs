@@ -184,7 +184,11 @@ mod tests {
     fn a_caught_star_scores_and_three_misses_end_the_game() {
         // The bot, on the bare world (no drones): it chases every star.
         let world = bot_plays(&Catch, 1, 600);
-        assert!(world.score >= 10, "the bot catches stars (caught {})", world.score);
+        assert!(
+            world.score >= 10,
+            "the bot catches stars (caught {})",
+            world.score
+        );
         // Standing still misses every star that does not fall into the basket.
         let mut still = World::new(COLUMNS, ROWS, 1);
         Catch.init(&mut still);
