@@ -70,8 +70,10 @@ pub(crate) fn glyph_bits(c: char) -> [u32; 2] {
     [lo, u32::from(cols[4] & 0x7F)]
 }
 
-/// Lays `lines` out in the top-left corner of a `width`×`height` image: a translucent panel and
-/// one quad per visible character. Empty `lines` give nothing.
+/// Lays `lines` out in the bottom-left corner of a `width`×`height` image — below the sky, where
+/// it covers no game's score or lives (drawn on the sky's top rows) — as a translucent panel and
+/// one quad per visible character. Empty `lines` give nothing; lines that do not fit are cut
+/// from the top.
 pub(crate) fn layout(lines: &[String], width: u32, height: u32, out: &mut Vec<GlyphInstance>) {
     out.clear();
     if lines.is_empty() || width == 0 || height == 0 {
@@ -82,9 +84,13 @@ pub(crate) fn layout(lines: &[String], width: u32, height: u32, out: &mut Vec<Gl
     let (cell_w, cell_h) = (6.0 * scale, 9.0 * scale);
     let margin = 6.0 * scale;
     let columns = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f32;
+    // The rows that fit above the bottom margin, the last lines kept.
+    let fit = (((height as f32 - margin) / cell_h).floor().max(0.0) as usize).min(lines.len());
+    let lines = &lines[lines.len() - fit..];
+    let top = height as f32 - margin - lines.len() as f32 * cell_h;
     let panel = [
         margin * 0.5,
-        margin * 0.5,
+        top - margin * 0.5,
         columns * cell_w + margin,
         lines.len() as f32 * cell_h + margin,
     ];
@@ -94,10 +100,7 @@ pub(crate) fn layout(lines: &[String], width: u32, height: u32, out: &mut Vec<Gl
         color: [0, 0, 0, 150],
     });
     for (row, line) in lines.iter().enumerate() {
-        let y = margin + row as f32 * cell_h;
-        if y > height as f32 {
-            break;
-        }
+        let y = top + row as f32 * cell_h;
         for (col, c) in line.chars().enumerate() {
             let x = margin + col as f32 * cell_w;
             if x > width as f32 {

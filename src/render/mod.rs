@@ -106,7 +106,7 @@ pub struct Scene<'a> {
     pub drones: &'a [DroneVisual],
     /// The view.
     pub camera: Camera,
-    /// Lines of text drawn in the top-left corner (the stats overlay); empty draws none.
+    /// Lines of text drawn in the bottom-left corner (the stats overlay); empty draws none.
     pub overlay: &'a [String],
 }
 
