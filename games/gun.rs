@@ -152,6 +152,17 @@ impl Game for Gun {
         500
     }
 
+    /// A canvas whose parking holds the swarm.
+    fn resized(&self, drones: usize) -> Option<std::sync::Arc<dyn Game>> {
+        let limits = swarmcade::motion::Limits::default();
+        let spacing = swarmcade::game::CanvasConfig::for_limits(&limits).spacing;
+        Some(std::sync::Arc::new(Gun::for_drones(
+            drones,
+            spacing,
+            limits.safe_distance,
+        )))
+    }
+
     fn init(&self, world: &mut World) {
         let mut gun = Entity::new(GUN, self.waypoint(0), Self::gun_sprite(), Motion::Hopping);
         gun.state = 0;
@@ -165,14 +176,14 @@ impl Game for Gun {
         })
     }
 
-    fn update(&self, world: &mut World, option: Option<usize>) {
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
         let Some(&id) = world.with_tag(GUN).first() else {
             return;
         };
         if world.tick + 1 < WARM_UP_TICKS {
             return;
         }
-        if option == Some(1) && world.with_tag(BULLET).len() < MAX_BULLETS {
+        if chosen == Some("fire") && world.with_tag(BULLET).len() < MAX_BULLETS {
             let gun = world.get(id).expect("the gun exists");
             // Out of the apex: the bullet's lower pixel sits just above it.
             let at = gun.position + Vec2::new(1.0, 6.0);

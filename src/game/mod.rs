@@ -54,9 +54,10 @@ pub trait Game: Send + Sync {
     fn init(&self, world: &mut World);
     /// The options the player has at this world's tick, or `None` when there is no decision.
     fn decision(&self, world: &World) -> Option<Decision>;
-    /// Advances the game logic one tick. `option` is the index of the chosen option when this
-    /// tick was a decision tick. Runs before movement, collisions and despawn.
-    fn update(&self, world: &mut World, option: Option<usize>);
+    /// Advances the game logic one tick. `chosen` is the option chosen (one of the labels
+    /// [`Game::decision`] offered for this world) when this tick was a decision tick, `None`
+    /// otherwise. Runs before movement, collisions and despawn.
+    fn update(&self, world: &mut World, chosen: Option<&'static str>);
     /// Called by the collision system for every pair of overlapping entities with colliders.
     fn on_collision(&self, _world: &mut World, _a: EntityId, _b: EntityId) {}
     /// Keys and the options they choose.
@@ -65,11 +66,20 @@ pub trait Game: Send + Sync {
     fn autoplay(&self, _world: &World, decision: &Decision, roll: u64) -> usize {
         (roll % decision.options.len().max(1) as u64) as usize
     }
+    /// This game with its scene sized for a swarm of `drones`, where the scene scales (the
+    /// command line's `--drones N` asks for it); `None`, the default: one scene, flown with
+    /// whatever swarm is given.
+    fn resized(&self, _drones: usize) -> Option<std::sync::Arc<dyn Game>> {
+        None
+    }
 }
 
 /// Advances `world` one tick: the game's update, then the systems in their fixed order.
+/// `option` is the index of the chosen option of this world's [`Game::decision`]; the game's
+/// `update` gets the option itself.
 pub fn step_world(game: &dyn Game, world: &mut World, option: Option<usize>) {
-    game.update(world, option);
+    let chosen = option.and_then(|i| game.decision(world)?.options.get(i).copied());
+    game.update(world, chosen);
     world.run_movement();
     for (a, b) in world.collisions() {
         if world.get(a).is_some() && world.get(b).is_some() {
@@ -79,4 +89,23 @@ pub fn step_world(game: &dyn Game, world: &mut World, option: Option<usize>) {
     world.run_despawn();
     world.run_score_display();
     world.tick += 1;
+}
+
+/// Plays the game's autoplay bot on the bare world — no frame tree, no planning, no drones —
+/// for up to `ticks` ticks from [`Game::init`] with `seed`, stopping at game over: the quick
+/// check of a game's rules and its bot (the bot's roll is the tick). Returns the last world.
+pub fn bot_plays(game: &dyn Game, seed: u64, ticks: u64) -> World {
+    let (columns, rows) = game.canvas_size();
+    let mut world = World::new(columns, rows, seed);
+    game.init(&mut world);
+    for _ in 0..ticks {
+        if world.game_over {
+            break;
+        }
+        let option = game
+            .decision(&world)
+            .map(|d| game.autoplay(&world, &d, world.tick));
+        step_world(game, &mut world, option);
+    }
+    world
 }

@@ -8,11 +8,11 @@
 use super::Report;
 use super::plot::{Figure, Panel, Point, Series};
 use super::stats::quantile;
-use crate::cli::common::{Clock, EngineArgs, SwarmArgs, build_engine, play_with_failures};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::sync::Arc;
-use swarmcade::controller::{DEFAULT_BUFFER_DEPTH, DEFAULT_LONGEST_HOLD, Driver};
+use swarmcade::app::{DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET};
+use swarmcade::controller::{DEFAULT_LONGEST_HOLD, Driver, Engine, EngineConfig, run_headless};
 use swarmcade::game::Game;
 
 /// What one (game, seed) run measured.
@@ -34,53 +34,32 @@ struct Run {
     error: Option<String>,
 }
 
-/// The engine options of `run` with their defaults.
-fn run_defaults() -> EngineArgs {
-    EngineArgs {
-        buffer: DEFAULT_BUFFER_DEPTH,
-        tree_limit: 4000,
-        trial_max: 20,
-        no_backward: false,
-        budget_ms: None,
-        work_budget: None,
-        trial_budget: None,
-        degrade_after: DEFAULT_LONGEST_HOLD,
-    }
-}
-
 fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     let mut run = Run {
         game: game.name(),
         seed,
         ..Run::default()
     };
-    let swarm = SwarmArgs {
-        drones: None,
-        ratio: None,
+    // `run GAME --autoplay S --seed S`: the game's own drone count, the headless work budget,
+    // the engine's defaults otherwise (buffer, longest hold), the flight not kept.
+    let mut config = EngineConfig {
+        drones: game.default_drones(),
         seed,
+        tree_limit: DEFAULT_TREE_LIMIT,
+        keep_flight: false,
+        ..EngineConfig::default()
     };
-    let mut engine = match build_engine(
-        game,
-        &swarm,
-        &run_defaults(),
-        ticks,
-        Clock::Deterministic,
-        false,
-    ) {
+    config.planner.trial_max = DEFAULT_TRIAL_MAX;
+    config.planner.work_budget = Some(DEFAULT_WORK_BUDGET);
+    let mut engine = match Engine::new(game, config) {
         Ok(engine) => engine,
         Err(e) => {
-            run.error = Some(format!("{e:#}"));
+            run.error = Some(e.to_string());
             return run;
         }
     };
     let mut driver = Driver::Autoplay(seed);
-    play_with_failures(
-        &mut engine,
-        &mut driver,
-        &Default::default(),
-        ticks,
-        |_, _| {},
-    );
+    run_headless(&mut engine, &mut driver, ticks, |_, _| {});
     let report = engine.verify_flight();
     let stats = engine.stats();
     run.drones = engine.planner().drone_count();

@@ -2,10 +2,10 @@
 
 use super::common::{EngineArgs, FailArgs, InputArgs, SwarmArgs};
 use super::view::{audience_camera, play_headless};
+use crate::export::{SkycOptions, write_skyc};
+use crate::render::{RenderOptions, record_video, sample_show};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarmcade::export::{SkycOptions, write_skyc};
-use swarmcade::render::{RenderOptions, record_video, sample_show};
 
 /// Options of `swarmcade record`.
 #[derive(clap::Args, Debug)]
@@ -44,15 +44,24 @@ pub struct Args {
 }
 
 /// Runs `swarmcade record`.
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         anyhow::bail!(
             "--seconds {}: give a positive length, e.g. --seconds 10",
             args.seconds
         );
     }
+    // A folder of PNG frames (`DIR/`) is created; a video file's folder must exist.
+    let frames_folder = args.out.as_os_str().to_string_lossy().ends_with('/') || args.out.is_dir();
+    if !frames_folder {
+        super::common::check_output_folder(&args.out, "--out")?;
+    }
+    if let Some(path) = &args.skyc {
+        super::common::check_output_folder(path, "--skyc")?;
+    }
     let ticks = (args.seconds * 10.0).ceil() as u64 + 1;
     let engine = play_headless(
+        app,
         &args.game,
         &args.swarm,
         &args.input,

@@ -1,12 +1,13 @@
 //! Options several commands share, spelled the same everywhere, and the helpers behind them.
 
 use anyhow::{Context, bail};
+
+use crate::controller::{Driver, Engine, EngineConfig, InputScript, probe_max_pixels};
+use crate::game::Game;
+use crate::motion::Limits;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
-use swarmcade::controller::{Driver, Engine, EngineConfig, InputScript, probe_max_pixels};
-use swarmcade::game::Game;
-use swarmcade::motion::Limits;
 
 /// How many drones: a count, or a ratio to the most pixels in a frame.
 #[derive(clap::Args, Debug, Clone)]
@@ -31,19 +32,24 @@ pub struct InputArgs {
     /// Let the game's bot play, with this seed.
     #[arg(long)]
     pub autoplay: Option<u64>,
+    /// How often the bot acts on each of its two chances before a decision, N/M: at the
+    /// default 1/2 about a quarter of its choices go unmade (the decision's default, as a
+    /// hesitating player's); 1/1 makes every choice.
+    #[arg(long, default_value = "1/2", requires = "autoplay")]
+    pub autoplay_odds: crate::controller::PressOdds,
 }
 
 /// Engine tuning.
 #[derive(clap::Args, Debug, Clone)]
 pub struct EngineArgs {
     /// Frame buffer depth in ticks.
-    #[arg(long, default_value_t = swarmcade::controller::DEFAULT_BUFFER_DEPTH)]
+    #[arg(long, default_value_t = crate::controller::DEFAULT_BUFFER_DEPTH)]
     pub buffer: u32,
     /// Largest frame tree accepted.
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, default_value_t = DEFAULT_TREE_LIMIT)]
     pub tree_limit: usize,
     /// Planner trials per frame before backtracking (Trial_max).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = DEFAULT_TRIAL_MAX)]
     pub trial_max: u32,
     /// Turn SPICOMP's backward search (RelocateHidden) off.
     #[arg(long)]
@@ -66,7 +72,7 @@ pub struct EngineArgs {
     /// long, then the frame it is stuck on goes short of the pixels the planner cannot serve
     /// (that frame alone; reported, safe) so the game goes on. 0: hold as long as it takes
     /// (every flown frame complete, however long the game freezes).
-    #[arg(long, default_value_t = swarmcade::controller::DEFAULT_LONGEST_HOLD)]
+    #[arg(long, default_value_t = crate::controller::DEFAULT_LONGEST_HOLD)]
     pub degrade_after: u32,
 }
 
@@ -75,9 +81,9 @@ impl InputArgs {
     pub fn driver(&self, game: &dyn Game) -> anyhow::Result<Driver> {
         if let Some(path) = &self.inputs {
             let script = InputScript::read(path)?;
-            let mut world = swarmcade::game::World::new(1, 1, 0);
+            let mut world = crate::game::World::new(1, 1, 0);
             let (c, r) = game.canvas_size();
-            world = swarmcade::game::World::new(c, r, world.random_u64());
+            world = crate::game::World::new(c, r, world.random_u64());
             game.init(&mut world);
             let mut valid: Vec<&str> = Vec::new();
             for t in 0..64 {
@@ -88,7 +94,7 @@ impl InputArgs {
                         }
                     }
                 }
-                swarmcade::game::step_world(game, &mut world, None);
+                crate::game::step_world(game, &mut world, None);
                 let _ = t;
             }
             if !valid.is_empty() {
@@ -96,7 +102,16 @@ impl InputArgs {
             }
             Ok(Driver::Script(script))
         } else if let Some(seed) = self.autoplay {
-            Ok(Driver::Autoplay(seed))
+            Ok(
+                if self.autoplay_odds == crate::controller::PressOdds::HESITANT {
+                    Driver::Autoplay(seed)
+                } else {
+                    Driver::AutoplayWith {
+                        state: seed,
+                        odds: self.autoplay_odds,
+                    }
+                },
+            )
         } else {
             Ok(Driver::Idle)
         }
@@ -153,7 +168,7 @@ pub fn play_with_failures(
     driver: &mut Driver,
     failures: &FailArgs,
     ticks: u64,
-    mut each: impl FnMut(&Engine, &swarmcade::controller::TickReport),
+    mut each: impl FnMut(&Engine, &crate::controller::TickReport),
 ) {
     for _ in 0..ticks {
         if engine.is_over() {
@@ -171,7 +186,7 @@ pub fn play_with_failures(
 }
 
 /// Prints a tick whose replan failed or that held, and why (the `--verbose` line).
-pub fn print_troubled_tick(tick: &swarmcade::controller::TickReport) {
+pub fn print_troubled_tick(tick: &crate::controller::TickReport) {
     if tick.missed || tick.paused {
         println!(
             "tick {}: {:.1} ms{}{}",
@@ -190,28 +205,18 @@ pub fn print_troubled_tick(tick: &swarmcade::controller::TickReport) {
     }
 }
 
-/// Finds a game by name, with the list of names when there is none; with `--drones`, a game
-/// whose scene scales (`shapes`, `gun`) is sized for the swarm.
-pub fn find_game(name: &str, swarm: &SwarmArgs) -> anyhow::Result<Arc<dyn Game>> {
-    let found = match swarm.drones {
-        Some(drones) => crate::games::sized_for(name, drones),
-        None => crate::games::by_name(name),
-    };
-    match found {
-        Some(g) => Ok(g),
-        None => {
-            let names: Vec<&str> = crate::games::all().iter().map(|g| g.name()).collect();
-            bail!("no game called `{name}` (games: {})", names.join(", "))
-        }
-    }
-}
-
 /// The largest swarm accepted (the largest show flown had about 15,900 drones).
 pub const MAX_DRONES: usize = 100_000;
 
 /// Conflict queries per tick's replan for the headless commands: about 70 ms of planning on
 /// this project's 2-core machine, inside the 100 ms tick (see docs/experiments.md).
 pub const DEFAULT_WORK_BUDGET: u64 = 60_000;
+
+/// The largest frame tree accepted by default (`--tree-limit`).
+pub const DEFAULT_TREE_LIMIT: usize = 4000;
+
+/// Planner trials per frame before backtracking by default (`--trial-max`, Trial_max).
+pub const DEFAULT_TRIAL_MAX: u32 = 20;
 
 /// What stops each tick's replan when neither `--budget-ms` nor `--trial-budget` says.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -305,4 +310,93 @@ pub fn percentiles(values: &[f64]) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
     let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
     (at(0.5), at(0.99), v[v.len() - 1])
+}
+
+/// Checks, before any work, that the folder an output file goes in exists: the error names the
+/// missing folder and the option, not a temporary file written on the way.
+pub fn check_output_folder(path: &std::path::Path, option: &str) -> anyhow::Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => return Ok(()),
+    };
+    if folder.exists() && !folder.is_dir() {
+        bail!(
+            "{option} {}: {} is a file, not a folder",
+            path.display(),
+            folder.display()
+        );
+    }
+    if !folder.is_dir() {
+        bail!(
+            "{option} {}: the folder {} does not exist (create it first)",
+            path.display(),
+            folder.display()
+        );
+    }
+    Ok(())
+}
+
+/// What a game asks of the planner, for the start of `run`: the hopping pixels per tick (each
+/// needs a hidden drone waiting where it lands), which sprites hop, found by playing the bot on
+/// the bare world for up to `ticks` ticks with `seed`.
+pub fn hops_line(game: &dyn Game, seed: u64, ticks: u64) -> String {
+    use crate::game::{Motion, World, step_world};
+    use std::collections::BTreeMap;
+    let (columns, rows) = game.canvas_size();
+    let mut world = World::new(columns, rows, seed);
+    game.init(&mut world);
+    let cells = |w: &World| -> BTreeMap<crate::game::EntityId, (glam::Vec2, usize, String)> {
+        w.entities()
+            .iter()
+            .filter(|e| e.motion == Motion::Hopping && !e.sprite.pixels.is_empty())
+            .map(|e| {
+                (
+                    e.id,
+                    (
+                        e.position.round(),
+                        e.sprite.pixels.len(),
+                        format!("{:?}", e.tag),
+                    ),
+                )
+            })
+            .collect()
+    };
+    let mut before = cells(&world);
+    let mut per_tick: Vec<f64> = Vec::new();
+    let mut by_sprite: BTreeMap<String, usize> = BTreeMap::new();
+    for _ in 0..ticks {
+        if world.game_over {
+            break;
+        }
+        let option = game
+            .decision(&world)
+            .map(|d| game.autoplay(&world, &d, world.tick));
+        step_world(game, &mut world, option);
+        let now = cells(&world);
+        let mut hops = 0;
+        for (id, (at, pixels, tag)) in &now {
+            if before.get(id).is_none_or(|(was, _, _)| was != at) {
+                hops += pixels;
+                *by_sprite.entry(tag.clone()).or_default() += pixels;
+            }
+        }
+        per_tick.push(hops as f64);
+        before = now;
+    }
+    let (median, _, max) = percentiles(&per_tick);
+    let mut sprites: Vec<(String, usize)> = by_sprite.into_iter().collect();
+    sprites.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let named: Vec<String> = sprites
+        .iter()
+        .map(|(tag, n)| format!("{tag} {n}"))
+        .collect();
+    format!(
+        "hopping pixels per tick (the bot on the bare world, {} ticks): median {median:.0}, max {max:.0}{}",
+        per_tick.len(),
+        if named.is_empty() {
+            "; no sprite hops".to_string()
+        } else {
+            format!("; hops by sprite tag: {}", named.join(", "))
+        }
+    )
 }
