@@ -202,6 +202,8 @@ pub struct Spicomp {
     queries: Cell<u64>,
     /// Where the game will need fresh drones: idle hidden drones flow there.
     demand: supply::DemandMap,
+    /// This call's stock of idle drones against demand.
+    conveyor: supply::Conveyor,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -303,6 +305,7 @@ impl Spicomp {
             intents: FxHashMap::default(),
             queries: Cell::new(0),
             demand: supply::DemandMap::default(),
+            conveyor: supply::Conveyor::default(),
             params,
         };
         let root = tree.root();

@@ -21,6 +21,15 @@ const BIN: f32 = 4.5;
 /// places wanted later (a score that changes, a pit), which must not be stripped bare.
 const KEEP_PER_BIN: f32 = 3.0;
 
+/// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]).
+#[derive(Clone, Debug, Default)]
+pub(super) struct Conveyor {
+    /// Bins short of their share, in a fixed order.
+    short: Vec<(i32, i32)>,
+    /// Bins over their share (and over [`KEEP_PER_BIN`]), by how many drones.
+    surplus: FxHashMap<(i32, i32), f32>,
+}
+
 /// Where the game will need fresh drones, as weights per lateral bin.
 #[derive(Clone, Debug, Default)]
 pub(super) struct DemandMap {
@@ -135,12 +144,57 @@ impl Spicomp {
         }
     }
 
+    /// Takes stock for this planning call, from the frame shown now: each bin's idle hidden
+    /// drones against its share, the bins short of their share, and where the drones of each
+    /// bin over its share go. Frames planned in the call move drones by it (the stock moves
+    /// little within the 1.2 s a call plans ahead, and counting it per frame cost more than
+    /// the rest of the planning).
+    pub(super) fn take_stock(&mut self, root: FrameId) {
+        self.conveyor = Conveyor::default();
+        let Some(transit) = self.params.transit else {
+            return;
+        };
+        if self.demand.total() <= 0.0 {
+            return;
+        }
+        let Some(plan) = self.plan.get(root) else {
+            return;
+        };
+        let normal = self.display_normal();
+        let (a, b) = self.lateral_axes();
+        let mut supply: FxHashMap<(i32, i32), f32> = FxHashMap::default();
+        let mut hidden = 0usize;
+        for (i, &p) in plan.positions.iter().enumerate() {
+            if !self.lost.get(i)
+                && plan.pixel_of[i] == NO_PIXEL
+                && p.dot(normal) > transit.parking - 0.05
+            {
+                *supply.entry(bin_of((p.dot(a), p.dot(b)))).or_default() += 1.0;
+                hidden += 1;
+            }
+        }
+        let share = hidden as f32 / self.demand.total();
+        let wanted = |bin: (i32, i32)| self.demand.weight(bin) * share;
+        let mut short: Vec<(i32, i32)> = self
+            .demand
+            .bins()
+            .filter(|&bin| wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0) >= 1.0)
+            .collect();
+        short.sort_unstable();
+        let surplus = supply
+            .iter()
+            .map(|(&bin, &n)| (bin, n - wanted(bin).max(KEEP_PER_BIN)))
+            .filter(|&(_, extra)| extra >= 1.0)
+            .collect();
+        self.conveyor = Conveyor { short, surplus };
+    }
+
     /// Moves idle hidden drones one step along the conveyor. Returns how many moved.
     pub(super) fn convey_idle(&self, parent: FrameId, draft: &mut Draft) -> usize {
         let Some(transit) = self.params.transit else {
             return 0;
         };
-        if self.demand.total() <= 0.0 {
+        if self.conveyor.short.is_empty() {
             return 0;
         }
         let parent_plan = self.plan.get(parent).expect("parent planned");
@@ -150,57 +204,49 @@ impl Spicomp {
         let lateral = |p: Vec3| (p.dot(a), p.dot(b));
         let parking = transit.parking;
         let lane = parking + transit.offset;
-        // Idle hidden drones at or behind the parking plane, by bin.
-        let hidden: Vec<usize> = (0..self.drones)
-            .filter(|&i| {
-                !draft.lost.get(i)
-                    && parent_plan.pixel_of[i] == NO_PIXEL
-                    && positions[i].dot(normal) > parking - 0.05
+        let nearest_short = |(u, v): (f32, f32)| {
+            self.conveyor.short.iter().copied().min_by(|x, y| {
+                let (cx, cy) = (bin_centre(*x), bin_centre(*y));
+                let (dx, dy) = ((cx.0 - u).hypot(cx.1 - v), (cy.0 - u).hypot(cy.1 - v));
+                dx.total_cmp(&dy)
             })
-            .collect();
-        let mut supply: FxHashMap<(i32, i32), f32> = FxHashMap::default();
-        for &i in &hidden {
-            *supply.entry(bin_of(lateral(positions[i]))).or_default() += 1.0;
-        }
-        let share = hidden.len() as f32 / self.demand.total();
-        let wanted = |bin: (i32, i32)| self.demand.weight(bin) * share;
-        let mut short: Vec<((i32, i32), f32)> = self
-            .demand
-            .bins()
-            .map(|bin| (bin, wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0)))
-            .filter(|&(_, missing)| missing >= 1.0)
-            .collect();
-        short.sort_unstable_by_key(|&(bin, _)| bin);
-        if short.is_empty() {
-            return 0;
-        }
+        };
+        // Drones leaving each bin over its share in this frame.
+        let mut leaving: FxHashMap<(i32, i32), f32> = FxHashMap::default();
         let reach = self.limits.reach(self.step) * self.params.reach_margin;
         let clearance = self.clearance();
         let mut moved = 0;
-        for i in hidden {
-            if !draft.is_free(i, positions) || draft.awaits_hop(positions[i]) {
-                continue;
-            }
+        for i in 0..self.drones {
             let at = positions[i];
             let depth = at.dot(normal);
+            if depth < parking - 0.05
+                || parent_plan.pixel_of[i] != NO_PIXEL
+                || !draft.is_free(i, positions)
+            {
+                continue;
+            }
             let (u, v) = lateral(at);
             let here = bin_of((u, v));
-            let surplus =
-                supply.get(&here).copied().unwrap_or(0.0) - wanted(here).max(KEEP_PER_BIN);
-            let Some(&(goal, _)) = short.iter().min_by(|x, y| {
-                let (cx, cy) = (bin_centre(x.0), bin_centre(y.0));
-                let (dx, dy) = ((cx.0 - u).hypot(cx.1 - v), (cy.0 - u).hypot(cy.1 - v));
-                dx.total_cmp(&dy)
-            }) else {
+            let parked = depth < parking + 0.05;
+            if parked {
+                let extra = self.conveyor.surplus.get(&here).copied().unwrap_or(0.0);
+                let gone = leaving.get(&here).copied().unwrap_or(0.0);
+                if extra - gone < 1.0 {
+                    continue; // where it is wanted, or where it is no more than the share
+                }
+            }
+            if draft.awaits_hop(at) {
+                continue;
+            }
+            let Some(goal) = nearest_short((u, v)) else {
                 break;
             };
             let (gu, gv) = bin_centre(goal);
             let across = a * (gu - u) + b * (gv - v);
             let arrived = goal == here || across.length() < BIN / 2.0;
-            let parked = depth < parking + 0.05;
             let to = if parked {
-                if arrived || surplus < 1.0 {
-                    continue; // where it is wanted, or where it is no more than the share
+                if arrived {
+                    continue;
                 }
                 at + normal * (lane - depth).min(reach)
             } else if arrived {
@@ -238,7 +284,7 @@ impl Spicomp {
                 draft.own.set(i, true);
                 moved += 1;
                 if parked {
-                    *supply.entry(here).or_default() -= 1.0;
+                    *leaving.entry(here).or_default() += 1.0;
                 }
             }
         }
