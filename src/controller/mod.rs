@@ -1404,3 +1404,132 @@ impl Engine {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::game::{Decision, Entity, KeyBinding, Motion, Sprite, Tag};
+    use crate::model::Rgb;
+
+    /// A 2 × 2 block gliding right, no decisions.
+    struct Glider;
+
+    impl Game for Glider {
+        fn name(&self) -> &'static str {
+            "glider"
+        }
+        fn title(&self) -> &'static str {
+            "Glider"
+        }
+        fn description(&self) -> &'static str {
+            "a block that glides"
+        }
+        fn canvas_size(&self) -> (u32, u32) {
+            (16, 8)
+        }
+        fn default_drones(&self) -> usize {
+            30
+        }
+        fn init(&self, world: &mut World) {
+            let sprite = Arc::new(Sprite::rect(2, 2, Rgb::new(255, 255, 0)));
+            world.spawn(
+                Entity::new(
+                    Tag::Player,
+                    glam::Vec2::new(2.0, 3.0),
+                    sprite,
+                    Motion::Tracked,
+                )
+                .with_velocity(glam::Vec2::new(0.2, 0.0)),
+            );
+        }
+        fn decision(&self, _world: &World) -> Option<Decision> {
+            None
+        }
+        fn update(&self, _world: &mut World, _chosen: Option<&'static str>) {}
+        fn key_bindings(&self) -> Vec<KeyBinding> {
+            Vec::new()
+        }
+    }
+
+    fn glider() -> Engine {
+        let mut config = EngineConfig {
+            drones: 30,
+            seed: 1,
+            ..EngineConfig::default()
+        };
+        config.planner.work_budget = Some(60_000);
+        let mut engine = Engine::new(Arc::new(Glider), config).expect("the glider starts");
+        for _ in 0..15 {
+            engine.tick();
+        }
+        engine
+    }
+
+    #[test]
+    fn a_dry_buffer_is_pushed_back_by_the_longest_hold_of_copies_of_the_frame_shown() {
+        let mut engine = glider();
+        let root = engine.tree.root();
+        let shown = engine.tree.node(root).frame.clone();
+        let next = engine.tree.next_effective(root).unwrap();
+        let next_tick = engine.tree.node(next).tick;
+        engine.planner.unplan_subtree(&engine.tree, next);
+        engine.force_planning_failures(1);
+        let report = engine.tick();
+        assert!(report.paused, "the buffer was dry");
+        let (_, copies, stuck) = engine.held_copies_ahead();
+        assert_eq!(
+            copies + 1,
+            DEFAULT_LONGEST_HOLD,
+            "one copy flown, the rest ahead"
+        );
+        assert_eq!(
+            stuck,
+            Some(next),
+            "the frame it is stuck on comes after the copies"
+        );
+        assert_eq!(
+            engine.tree.node(next).tick,
+            next_tick + DEFAULT_LONGEST_HOLD as u64,
+            "and is shown as many ticks later"
+        );
+        let mut f = engine.tree.root();
+        while let Some(c) = engine
+            .tree
+            .next_effective(f)
+            .filter(|c| engine.held_copies.contains(c))
+        {
+            assert_eq!(
+                engine.tree.node(c).frame,
+                shown,
+                "every copy shows the frame shown"
+            );
+            f = c;
+        }
+    }
+
+    #[test]
+    fn a_copy_the_planner_has_not_reached_holds_the_swarm_still() {
+        let mut engine = glider();
+        let next = engine.tree.next_effective(engine.tree.root()).unwrap();
+        engine.planner.unplan_subtree(&engine.tree, next);
+        engine.force_planning_failures(DEFAULT_LONGEST_HOLD + 2);
+        let mut held = 0;
+        for _ in 0..DEFAULT_LONGEST_HOLD {
+            let before = engine
+                .planner
+                .frame_plan(engine.tree.root())
+                .unwrap()
+                .positions
+                .clone();
+            held += engine.tick().paused as u32;
+            let after = &engine
+                .planner
+                .frame_plan(engine.tree.root())
+                .unwrap()
+                .positions;
+            assert_eq!(&before, after, "nothing moves while no copy is planned");
+        }
+        assert_eq!(held, DEFAULT_LONGEST_HOLD);
+        assert_eq!(engine.stats().longest_hold, DEFAULT_LONGEST_HOLD);
+    }
+}
