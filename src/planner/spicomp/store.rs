@@ -177,18 +177,21 @@ mod tests {
     /// A chain root → f1 → f2 of one pixel standing still, shown by drone 0; drone 1 parked
     /// 5 m behind. Planned.
     fn planned_chain() -> (FrameTree, Spicomp, Vec<FrameId>) {
+        chain_of(2, Vec3::new(0.0, 5.0, 20.0))
+    }
+
+    /// A chain of `frames` frames after the root showing one still pixel lit by drone 0;
+    /// drone 1 dark at `dark`. Planned.
+    fn chain_of(frames: usize, dark: Vec3) -> (FrameTree, Spicomp, Vec<FrameId>) {
         let pixel = || Frame::new(vec![Pixel::new(Vec3::new(0.0, 0.0, 20.0), Rgb::WHITE)], 1.5);
         let mut tree = FrameTree::new(pixel().unwrap(), 0, 0.1);
         let mut chain = vec![tree.root()];
-        for _ in 0..2 {
+        for _ in 0..frames {
             let last = *chain.last().unwrap();
             let still = vec![TrackedPixel { start: 0, end: 0 }];
             chain.push(tree.add_child(last, pixel().unwrap(), still).unwrap());
         }
-        let mut root_plan = FramePlan::holding(
-            vec![Vec3::new(0.0, 0.0, 20.0), Vec3::new(0.0, 5.0, 20.0)],
-            1,
-        );
+        let mut root_plan = FramePlan::holding(vec![Vec3::new(0.0, 0.0, 20.0), dark], 1);
         root_plan.assign(0, 0);
         let mut planner = Spicomp::new(
             &tree,
@@ -228,5 +231,67 @@ mod tests {
         let earliest = planner.earliest_free(&tree, chain[2], path);
         assert_eq!(earliest[0], 1, "the lit drone is busy up to the parent");
         assert_eq!(earliest[1], 0, "the parked one is free from the root on");
+    }
+
+    /// An empty draft of the frame after `parent`: every drone where it is there.
+    fn draft_after(planner: &Spicomp, parent: FrameId) -> Draft {
+        let plan = planner.plan.get(parent).unwrap();
+        let n = plan.drone_count();
+        Draft {
+            plan: FramePlan::holding(plan.positions.clone(), 0),
+            grid: planner.aux[&parent].grid.clone(),
+            own: BitSet::new(n),
+            tracked: BitSet::new(n),
+            hopper: BitSet::new(n),
+            lost: BitSet::new(n),
+            pixels: Vec::new(),
+            pixel_grid: Arc::new(SpatialHash::new(1.0)),
+            replan: Vec::new(),
+            short_by_loss: FxHashSet::default(),
+            continuing: BitSet::new(n),
+            upcoming: Arc::new(Upcoming {
+                grid: SpatialHash::new(1.0),
+                positions: Vec::new(),
+            }),
+        }
+    }
+
+    #[test]
+    fn a_relocation_that_comes_too_close_to_a_lit_drone_is_refused() {
+        let parked = Vec3::new(0.0, 3.1, 20.0);
+        let (tree, planner, chain) = chain_of(8, parked);
+        let (path, frame) = (&chain[..8], chain[8]);
+        let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
+        let draft = draft_after(&planner, path[7]);
+        let relocation = |to: Vec3| Relocation {
+            drone: 1,
+            start: parked,
+            points: waypoints(&[(0.0, parked), (tree.time(frame), to)]),
+            off_path: Vec::new(),
+        };
+        let safe = |to: Vec3| {
+            let mut blocker = None;
+            planner
+                .relocation_is_safe(
+                    &tree,
+                    frame,
+                    path,
+                    &times,
+                    &draft,
+                    0,
+                    &relocation(to),
+                    &mut blocker,
+                )
+                .is_some()
+        };
+        assert!(
+            safe(Vec3::new(4.0, 3.1, 20.0)),
+            "sideways, clear of the lit drone"
+        );
+        assert!(
+            !safe(Vec3::new(1.0, 0.0, 20.0)),
+            "ending 1 m from the lit drone"
+        );
+        assert!(!safe(Vec3::new(0.0, -3.0, 20.0)), "straight through it");
     }
 }
