@@ -1020,6 +1020,21 @@ impl Engine {
         }
     }
 
+    /// Which sprite the pixel of an unreachable-pixel error belongs to, for the reader of
+    /// `run -v`: the entity's tag and id, and the sprite pixel.
+    fn sprite_of_short_pixel(&self, error: &PlanError) -> Option<String> {
+        let PlanError::Unreachable { frame, pixel, .. } = error else {
+            return None;
+        };
+        let (world, keys) = self.worlds.get(frame)?;
+        let &(entity, sprite_pixel, _) = keys.get(*pixel)?;
+        let e = world.get(crate::game::EntityId(entity))?;
+        Some(format!(
+            "pixel {sprite_pixel} of entity {entity}, a {:?}",
+            e.tag
+        ))
+    }
+
     /// The held copies ahead of the root on the path to be flown: the last of them, how
     /// many, and the first frame after them (the one the swarm is stuck on), if any.
     fn held_copies_ahead(&self) -> (FrameId, u32, Option<FrameId>) {
@@ -1387,7 +1402,10 @@ impl Engine {
         } else {
             let result = self.planner.plan(&self.tree);
             self.last_failure = result.as_ref().err().map(PlanError::kind);
-            result.map_err(|e| e.to_string())
+            result.map_err(|e| match self.sprite_of_short_pixel(&e) {
+                Some(sprite) => format!("{e} ({sprite})"),
+                None => e.to_string(),
+            })
         };
         let planning = start.elapsed();
         let root = self.tree.root();
