@@ -552,37 +552,40 @@ fn failed_exports_leave_no_file_behind() {
         &["--export plain/x.show: plain is a file, not a folder"],
     );
     refused(&dir, &with("folder"), &["folder: Is a directory"]);
-    // Videos and screenshots name the missing folder (not a temporary file), before any work.
-    refused(
-        &dir,
-        &[
-            "record",
-            "shapes",
-            "--seconds",
-            "1",
-            "--out",
-            "missing/x.mp4",
-        ],
-        &["--out missing/x.mp4: the folder missing does not exist"],
-    );
-    refused(
-        &dir,
-        &[
-            "screenshot",
-            "shapes",
-            "--tick",
-            "1",
-            "--out",
-            "missing/x.png",
-        ],
-        &["--out missing/x.png: the folder missing does not exist"],
-    );
-    // A wrong game name is said first, display or not.
-    refused(
-        &dir,
-        &["play", "nosuchgame"],
-        &["no game called `nosuchgame` (games: shapes, invaders"],
-    );
+    // Videos and screenshots name the missing folder (not a temporary file), before any work;
+    // a wrong game name is said first, display or not. (A build without the renderer refuses
+    // all three commands outright.)
+    if cfg!(feature = "render") {
+        refused(
+            &dir,
+            &[
+                "record",
+                "shapes",
+                "--seconds",
+                "1",
+                "--out",
+                "missing/x.mp4",
+            ],
+            &["--out missing/x.mp4: the folder missing does not exist"],
+        );
+        refused(
+            &dir,
+            &[
+                "screenshot",
+                "shapes",
+                "--tick",
+                "1",
+                "--out",
+                "missing/x.png",
+            ],
+            &["--out missing/x.png: the folder missing does not exist"],
+        );
+        refused(
+            &dir,
+            &["play", "nosuchgame"],
+            &["no game called `nosuchgame` (games: shapes, invaders"],
+        );
+    }
     refused(
         &dir,
         &[
