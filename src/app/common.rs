@@ -340,11 +340,8 @@ pub fn check_output_folder(path: &std::path::Path, option: &str) -> anyhow::Resu
 /// needs a hidden drone waiting where it lands), which sprites hop, found by playing the bot on
 /// the bare world for up to `ticks` ticks with `seed`.
 pub fn hops_line(game: &dyn Game, seed: u64, ticks: u64) -> String {
-    use crate::game::{Motion, World, step_world};
+    use crate::game::{Motion, World, bot_plays_watched};
     use std::collections::BTreeMap;
-    let (columns, rows) = game.canvas_size();
-    let mut world = World::new(columns, rows, seed);
-    game.init(&mut world);
     let cells = |w: &World| -> BTreeMap<crate::game::EntityId, (glam::Vec2, usize, String)> {
         w.entities()
             .iter()
@@ -361,28 +358,23 @@ pub fn hops_line(game: &dyn Game, seed: u64, ticks: u64) -> String {
             })
             .collect()
     };
-    let mut before = cells(&world);
+    let mut before: Option<BTreeMap<_, _>> = None;
     let mut per_tick: Vec<f64> = Vec::new();
     let mut by_sprite: BTreeMap<String, usize> = BTreeMap::new();
-    for _ in 0..ticks {
-        if world.game_over {
-            break;
-        }
-        let option = game
-            .decision(&world)
-            .map(|d| game.autoplay(&world, &d, world.tick));
-        step_world(game, &mut world, option);
-        let now = cells(&world);
-        let mut hops = 0;
-        for (id, (at, pixels, tag)) in &now {
-            if before.get(id).is_none_or(|(was, _, _)| was != at) {
-                hops += pixels;
-                *by_sprite.entry(tag.clone()).or_default() += pixels;
+    bot_plays_watched(game, seed, ticks, |world| {
+        let now = cells(world);
+        if let Some(before) = &before {
+            let mut hops = 0;
+            for (id, (at, pixels, tag)) in &now {
+                if before.get(id).is_none_or(|(was, _, _)| was != at) {
+                    hops += pixels;
+                    *by_sprite.entry(tag.clone()).or_default() += pixels;
+                }
             }
+            per_tick.push(hops as f64);
         }
-        per_tick.push(hops as f64);
-        before = now;
-    }
+        before = Some(now);
+    });
     let (median, _, max) = percentiles(&per_tick);
     let mut sprites: Vec<(String, usize)> = by_sprite.into_iter().collect();
     sprites.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));

@@ -95,9 +95,20 @@ pub fn step_world(game: &dyn Game, world: &mut World, option: Option<usize>) {
 /// for up to `ticks` ticks from [`Game::init`] with `seed`, stopping at game over: the quick
 /// check of a game's rules and its bot (the bot's roll is the tick). Returns the last world.
 pub fn bot_plays(game: &dyn Game, seed: u64, ticks: u64) -> World {
+    bot_plays_watched(game, seed, ticks, |_| {})
+}
+
+/// [`bot_plays`], showing `watch` the world after [`Game::init`] and after every tick.
+pub fn bot_plays_watched(
+    game: &dyn Game,
+    seed: u64,
+    ticks: u64,
+    mut watch: impl FnMut(&World),
+) -> World {
     let (columns, rows) = game.canvas_size();
     let mut world = World::new(columns, rows, seed);
     game.init(&mut world);
+    watch(&world);
     for _ in 0..ticks {
         if world.game_over {
             break;
@@ -106,6 +117,7 @@ pub fn bot_plays(game: &dyn Game, seed: u64, ticks: u64) -> World {
             .decision(&world)
             .map(|d| game.autoplay(&world, &d, world.tick));
         step_world(game, &mut world, option);
+        watch(&world);
     }
     world
 }
