@@ -151,24 +151,17 @@ impl Spicomp {
     /// the rest of the planning).
     pub(super) fn take_stock(&mut self, root: FrameId) {
         self.conveyor = Conveyor::default();
-        let Some(transit) = self.params.transit else {
-            return;
-        };
-        if self.demand.total() <= 0.0 {
+        if self.params.transit.is_none() || self.demand.total() <= 0.0 {
             return;
         }
         let Some(plan) = self.plan.get(root) else {
             return;
         };
-        let normal = self.display_normal();
         let (a, b) = self.lateral_axes();
         let mut supply: FxHashMap<(i32, i32), f32> = FxHashMap::default();
         let mut hidden = 0usize;
         for (i, &p) in plan.positions.iter().enumerate() {
-            if !self.lost.get(i)
-                && plan.pixel_of[i] == NO_PIXEL
-                && p.dot(normal) > transit.parking - 0.05
-            {
+            if self.in_stock(plan, i) {
                 *supply.entry(bin_of((p.dot(a), p.dot(b)))).or_default() += 1.0;
                 hidden += 1;
             }
@@ -187,6 +180,15 @@ impl Spicomp {
             .filter(|&(_, extra)| extra >= 1.0)
             .collect();
         self.conveyor = Conveyor { short, surplus };
+    }
+
+    /// Whether drone `i` counts in the stock at `plan`'s frame: working, dark, and at or
+    /// behind the parking plane.
+    fn in_stock(&self, plan: &FramePlan, i: usize) -> bool {
+        let parking = self.params.transit.map_or(f32::INFINITY, |t| t.parking);
+        !self.lost.get(i)
+            && plan.pixel_of[i] == NO_PIXEL
+            && plan.positions[i].dot(self.display_normal()) >= parking - 0.05
     }
 
     /// Moves idle hidden drones one step along the conveyor. Returns how many moved.
@@ -217,14 +219,11 @@ impl Spicomp {
         let clearance = self.clearance();
         let mut moved = 0;
         for i in 0..self.drones {
-            let at = positions[i];
-            let depth = at.dot(normal);
-            if depth < parking - 0.05
-                || parent_plan.pixel_of[i] != NO_PIXEL
-                || !draft.is_free(i, positions)
-            {
+            if !self.in_stock(parent_plan, i) || !draft.is_free(i, positions) {
                 continue;
             }
+            let at = positions[i];
+            let depth = at.dot(normal);
             let (u, v) = lateral(at);
             let here = bin_of((u, v));
             let parked = depth < parking + 0.05;
