@@ -2,6 +2,7 @@
 //! branch, the choice of the drone that serves an unassigned pixel, and idle drones sent
 //! back to parking when they stand in a relocation's way.
 
+use super::pathfind::Leg;
 use super::*;
 
 /// Candidate drones per pixel whose relocation is searched step by step when every fixed path
@@ -74,17 +75,7 @@ impl Spicomp {
             .expect("parent planned")
             .positions
             .clone();
-        // Every free drone's earliest free state: where, and from when it may move.
-        let free: Vec<(u32, Vec3, f64)> = (0..self.drones)
-            .filter(|&i| draft.is_free(i, &parent_positions))
-            .map(|i| {
-                let j = earliest[i] as usize;
-                let plan_j = self.plan.get(path[j]).expect("path planned");
-                let ready = times[j] + self.hold_after(plan_j, i);
-                (i as u32, plan_j.positions[i], ready)
-            })
-            .filter(|&(_, _, ready)| ready < t_frame)
-            .collect();
+        let free = self.free_states(path, &times, &earliest, draft, t_frame);
         let node = tree.node(frame);
         let mut lists: Vec<(usize, Vec<(u32, f32)>)> = pixels
             .iter()
@@ -130,10 +121,19 @@ impl Spicomp {
                 let plan_j = self.plan.get(path[j]).expect("path planned");
                 let start = plan_j.positions[i as usize];
                 let ready = times[j] + self.hold_after(plan_j, i as usize);
+                let leg = Leg {
+                    tree,
+                    frame,
+                    path,
+                    times: &times,
+                    drone: i,
+                    from_index: j,
+                    start,
+                    ready,
+                    target: q,
+                };
                 let attempt = |me: &Self, draft: &Draft, blocker: &mut Option<(u32, usize)>| {
-                    me.find_relocation(
-                        tree, frame, path, &times, draft, i, j, start, ready, q, search, blocker,
-                    )
+                    me.find_relocation(&leg, draft, search, blocker)
                 };
                 let mut blocker = None;
                 let mut relocation = attempt(self, draft, &mut blocker);
@@ -157,6 +157,30 @@ impl Spicomp {
             }
         }
         served
+    }
+
+    /// Every free drone's earliest free state that comes before `t_frame`: the drone, where
+    /// it is, and from when it may move.
+    fn free_states(
+        &self,
+        path: &[FrameId],
+        times: &[f64],
+        earliest: &[u16],
+        draft: &Draft,
+        t_frame: f64,
+    ) -> Vec<(u32, Vec3, f64)> {
+        let parent = *path.last().expect("path ends at the parent");
+        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        (0..self.drones)
+            .filter(|&i| draft.is_free(i, parent_positions))
+            .map(|i| {
+                let j = earliest[i] as usize;
+                let plan_j = self.plan.get(path[j]).expect("path planned");
+                let ready = times[j] + self.hold_after(plan_j, i);
+                (i as u32, plan_j.positions[i], ready)
+            })
+            .filter(|&(_, _, ready)| ready < t_frame)
+            .collect()
     }
 
     /// An idle drone boxed in where a sprite is coming, unable to step aside within the step:

@@ -2,6 +2,7 @@
 //! safety on the branch and in the subtrees hanging off it, writing them into the plan,
 //! and relocations under way carried on into frames planned later.
 
+use super::pathfind::Leg;
 use super::*;
 
 impl Spicomp {
@@ -41,22 +42,26 @@ impl Spicomp {
     /// Tries relocation paths — through the transit plane (out of the parking or display
     /// plane along its normal, across, and in along the normal), then straight lines (even
     /// speed, late departure, early arrival) — and returns the first that is safe on the branch
-    /// and in the branches it touches.
+    /// and in the branches it touches. With `search`, a leg every fixed path of which is
+    /// blocked is searched step by step.
     pub(super) fn find_relocation(
         &self,
-        tree: &FrameTree,
-        frame: FrameId,
-        path: &[FrameId],
-        times: &[f64],
+        leg: &Leg,
         draft: &Draft,
-        drone: u32,
-        from_index: usize,
-        start: Vec3,
-        ready: f64,
-        target: Vec3,
         search: bool,
         blocker: &mut Option<(u32, usize)>,
     ) -> Option<Relocation> {
+        let Leg {
+            tree,
+            frame,
+            path,
+            times,
+            drone,
+            from_index,
+            start,
+            ready,
+            target,
+        } = *leg;
         let t_frame = tree.time(frame);
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
         let per_tick = vmax * self.step;
@@ -150,19 +155,8 @@ impl Spicomp {
             })
             .or_else(|| {
                 // Something stands on every fixed path: search around it.
-                let leg = super::pathfind::Leg {
-                    tree,
-                    frame,
-                    path,
-                    times,
-                    drone,
-                    from_index,
-                    start,
-                    ready,
-                    target,
-                };
                 search
-                    .then(|| self.search_relocation(&leg, draft, blocker))
+                    .then(|| self.search_relocation(leg, draft, blocker))
                     .flatten()
             })
     }

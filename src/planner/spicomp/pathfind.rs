@@ -39,8 +39,9 @@ struct Node {
 /// preference, and the next move to check.
 type Expansion = (usize, Vec<(Vec3, f32)>, usize);
 
-/// What one relocation search is asked: move `drone` from `start` (free from `ready`, at
-/// path index `from_index`) to `target` at the frame's time.
+/// What one relocation is asked: move `drone` from `start` (free from `ready`, at path index
+/// `from_index`) to `target` at the frame's time.
+#[derive(Copy, Clone)]
 pub(super) struct Leg<'a> {
     pub(super) tree: &'a FrameTree,
     pub(super) frame: FrameId,
