@@ -28,6 +28,60 @@ pub(super) struct Conveyor {
     short: Vec<(i32, i32)>,
     /// Bins over their share (and over [`KEEP_PER_BIN`]), by how many drones.
     surplus: FxHashMap<(i32, i32), f32>,
+    /// The short bins again, for lookups.
+    short_set: FxHashSet<(i32, i32)>,
+}
+
+impl Conveyor {
+    /// The short bin whose centre is nearest `(u, v)` (the first in the fixed order on a
+    /// tie); `None` when no bin is short. Thousands of idle drones ask this in every frame,
+    /// so it looks in rings of bins around the point's own out to where no bin can be
+    /// nearer than the best found (a scan of every short bin for each drone was a fifth of
+    /// all planning at 16,000 drones), and scans the list only where it is the shorter.
+    fn nearest_short(&self, (u, v): (f32, f32)) -> Option<(i32, i32)> {
+        let distance = |bin: (i32, i32)| {
+            let (x, y) = bin_centre(bin);
+            (x - u).hypot(y - v)
+        };
+        let closer =
+            |best: (i32, i32), bin: (i32, i32)| match distance(bin).total_cmp(&distance(best)) {
+                std::cmp::Ordering::Less => bin,
+                std::cmp::Ordering::Equal if bin < best => bin,
+                _ => best,
+            };
+        let here = bin_of((u, v));
+        let mut best: Option<(i32, i32)> = None;
+        for r in 0i32.. {
+            // Every centre in ring `r` is at least `r - 1/2` bins from a point in `here`.
+            if let Some(b) = best
+                && (r as f32 - 0.5) * BIN > distance(b) * 1.001 + 1e-3
+            {
+                return best;
+            }
+            if ((2 * r + 1) * (2 * r + 1)) as usize > self.short.len() {
+                break;
+            }
+            for bin in ring(here, r).filter(|bin| self.short_set.contains(bin)) {
+                best = Some(best.map_or(bin, |b| closer(b, bin)));
+            }
+        }
+        let (&first, rest) = self.short.split_first()?;
+        Some(rest.iter().fold(first, |best, &bin| closer(best, bin)))
+    }
+}
+
+/// The bins at Chebyshev distance `r` from `centre`.
+fn ring(centre: (i32, i32), r: i32) -> impl Iterator<Item = (i32, i32)> {
+    let (x, y) = centre;
+    (-r..=r).flat_map(move |dx| {
+        let edge = dx.abs() == r;
+        let dys: Vec<i32> = if edge {
+            (-r..=r).collect()
+        } else {
+            vec![-r, r]
+        };
+        dys.into_iter().map(move |dy| (x + dx, y + dy))
+    })
 }
 
 /// Where the game will need fresh drones, as weights per lateral bin.
@@ -179,7 +233,11 @@ impl Spicomp {
             .map(|(&bin, &n)| (bin, n - wanted(bin).max(KEEP_PER_BIN)))
             .filter(|&(_, extra)| extra >= 1.0)
             .collect();
-        self.conveyor = Conveyor { short, surplus };
+        self.conveyor = Conveyor {
+            short_set: short.iter().copied().collect(),
+            short,
+            surplus,
+        };
     }
 
     /// Whether drone `i` counts in the stock at `plan`'s frame: working, dark, and at or
@@ -206,13 +264,6 @@ impl Spicomp {
         let lateral = |p: Vec3| (p.dot(a), p.dot(b));
         let parking = transit.parking;
         let lane = parking + transit.offset;
-        let nearest_short = |(u, v): (f32, f32)| {
-            self.conveyor.short.iter().copied().min_by(|x, y| {
-                let (cx, cy) = (bin_centre(*x), bin_centre(*y));
-                let (dx, dy) = ((cx.0 - u).hypot(cx.1 - v), (cy.0 - u).hypot(cy.1 - v));
-                dx.total_cmp(&dy)
-            })
-        };
         // Drones leaving each bin over its share in this frame.
         let mut leaving: FxHashMap<(i32, i32), f32> = FxHashMap::default();
         let reach = self.limits.reach(self.step) * self.params.reach_margin;
@@ -237,7 +288,7 @@ impl Spicomp {
             if draft.awaits_hop(at) {
                 continue;
             }
-            let Some(goal) = nearest_short((u, v)) else {
+            let Some(goal) = self.conveyor.nearest_short((u, v)) else {
                 break;
             };
             let (gu, gv) = bin_centre(goal);
@@ -288,5 +339,50 @@ impl Spicomp {
             }
         }
         moved
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The ring search gives what a scan of every short bin gives, ties included (bins on a
+    /// lattice tie often), for points anywhere, near the short bins or far from them.
+    #[test]
+    fn nearest_short_bin_agrees_with_a_full_scan() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for case in 0..200 {
+            let spread = if case % 2 == 0 { 6 } else { 40 };
+            let mut short: Vec<(i32, i32)> = (0..rng.random_range(1..60))
+                .map(|_| {
+                    (
+                        rng.random_range(-spread..spread),
+                        rng.random_range(-spread..spread),
+                    )
+                })
+                .collect();
+            short.sort_unstable();
+            short.dedup();
+            let conveyor = Conveyor {
+                short_set: short.iter().copied().collect(),
+                short: short.clone(),
+                surplus: FxHashMap::default(),
+            };
+            for _ in 0..20 {
+                let at = (
+                    rng.random_range(-60.0..60.0) * BIN / 2.0,
+                    rng.random_range(-60.0..60.0) * BIN / 2.0,
+                );
+                let scan = short.iter().copied().min_by(|x, y| {
+                    let (cx, cy) = (bin_centre(*x), bin_centre(*y));
+                    let dx = (cx.0 - at.0).hypot(cx.1 - at.1);
+                    let dy = (cy.0 - at.0).hypot(cy.1 - at.1);
+                    dx.total_cmp(&dy)
+                });
+                assert_eq!(conveyor.nearest_short(at), scan, "case {case} at {at:?}");
+            }
+        }
+        assert_eq!(Conveyor::default().nearest_short((0.0, 0.0)), None);
     }
 }
