@@ -21,12 +21,35 @@ use crate::planner::{ParkingVolume, PlanError, PlannerParams, Spicomp, initial_f
 use crate::sim::FlightRecorder;
 use crate::verify::{VerifyOptions, verify};
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
 type PixelKey = (u32, u32, bool);
+
+/// One leaf's share of a round of tree growth (see `Engine::fill_buffer`).
+enum Growth {
+    /// In the lead-in: the opening frame repeats.
+    HoldOpening {
+        leaf: FrameId,
+        world: World,
+        keys: Vec<PixelKey>,
+    },
+    /// A child per option (one where there is no decision).
+    Branch {
+        leaf: FrameId,
+        world: World,
+        keys: Vec<PixelKey>,
+        options: Vec<Option<usize>>,
+        decision: Option<DecisionVariable>,
+    },
+}
+
+/// A grown child frame: its world, frame, pixel keys and tracking from the parent.
+type GrownChild =
+    Result<(World, Frame, Vec<PixelKey>, Vec<crate::model::TrackedPixel>), EngineError>;
 
 /// How an engine is set up.
 #[derive(Clone, Debug)]
@@ -1262,7 +1285,6 @@ impl Engine {
     /// Extends every leaf to the buffer depth, branching at decision frames.
     fn fill_buffer(&mut self, initial: bool) -> Result<(), EngineError> {
         let depth = self.config.buffer_depth as u64;
-        let reach = self.config.limits.reach(self.config.step);
         loop {
             let root_tick = self.current_tick();
             let leaves: Vec<FrameId> = self
@@ -1275,65 +1297,118 @@ impl Engine {
             if leaves.is_empty() {
                 return Ok(());
             }
-            for leaf in leaves {
-                let (world, keys) = self.worlds[&leaf].clone();
-                if self.tree.node(leaf).tick < self.config.lead_in_ticks {
-                    self.hold_opening_frame(leaf, world, keys);
-                    continue;
-                }
-                let decision = self.game.decision(&world).filter(|d| d.options.len() > 1);
-                let options: Vec<Option<usize>> = match &decision {
-                    Some(d) => (0..d.options.len()).map(Some).collect(),
-                    None => vec![None],
-                };
-                if self.tree.len() + options.len() > self.config.tree_limit {
-                    if initial {
-                        return Err(self.tree_too_large(self.tree.len() + options.len()));
+            let (jobs, limited) = self.growth_jobs(&leaves, initial)?;
+            // The game's steps and rasterisations, the bulk of the work at thousands of
+            // pixels, are independent per new frame: they run on every core, and the tree
+            // grows from their results in the order they were asked for (so the same frame
+            // ids, whatever the thread count).
+            let grower = Grower {
+                game: self.game.as_ref(),
+                canvas: &self.canvas,
+                tree: &self.tree,
+                reach: self.config.limits.reach(self.config.step),
+                step: self.config.step,
+                initial,
+            };
+            let grown: Vec<Vec<GrownChild>> = jobs
+                .par_iter()
+                .map(|job| match job {
+                    Growth::Branch {
+                        leaf,
+                        world,
+                        keys,
+                        options,
+                        ..
+                    } => options
+                        .iter()
+                        .map(|&option| grower.grow(*leaf, world, keys, option))
+                        .collect(),
+                    Growth::HoldOpening { .. } => Vec::new(),
+                })
+                .collect();
+            for (job, children) in jobs.into_iter().zip(grown) {
+                match job {
+                    Growth::HoldOpening { leaf, world, keys } => {
+                        self.hold_opening_frame(leaf, world, keys)
                     }
-                    self.stats.limited_ticks += 1;
-                    return Ok(());
-                }
-                for option in options {
-                    let mut child_world = world.clone();
-                    step_world(self.game.as_ref(), &mut child_world, option);
-                    let tick = self.tree.node(leaf).tick + 1;
-                    let (frame, child_keys) = self
-                        .canvas
-                        .rasterize(&child_world)
-                        .map_err(|source| EngineError::Frame { tick, source })?;
-                    let parent_frame = &self.tree.node(leaf).frame;
-                    if initial {
-                        let matched = SkyCanvas::tracking(
-                            (parent_frame, &keys),
-                            (&frame, &child_keys),
-                            f32::INFINITY,
-                            0.0,
-                        );
-                        self.check_tracking_speed(parent_frame, &frame, &matched, reach)?;
+                    Growth::Branch { leaf, decision, .. } => {
+                        self.attach_children(leaf, children, decision)?
                     }
-                    let mut tracking = SkyCanvas::tracking(
-                        (parent_frame, &keys),
-                        (&frame, &child_keys),
-                        reach,
-                        reach,
-                    );
-                    self.canvas
-                        .separate_passes(parent_frame, &frame, &mut tracking);
-                    self.stats.max_pixels = self.stats.max_pixels.max(frame.len());
-                    let child = self
-                        .tree
-                        .add_child(leaf, frame, tracking)
-                        .expect("tracking built from these frames");
-                    self.worlds.insert(child, (child_world, child_keys));
-                }
-                if let Some(d) = decision {
-                    let labels = d.options.iter().map(|s| s.to_string()).collect();
-                    self.tree
-                        .set_decision(leaf, DecisionVariable::new(labels, d.default))
-                        .expect("one child per option");
                 }
             }
+            if limited {
+                self.stats.limited_ticks += 1;
+                return Ok(());
+            }
         }
+    }
+
+    /// What one round of growth does to each leaf, in order, and whether the tree limit
+    /// stopped the round short.
+    fn growth_jobs(
+        &self,
+        leaves: &[FrameId],
+        initial: bool,
+    ) -> Result<(Vec<Growth>, bool), EngineError> {
+        let mut jobs = Vec::new();
+        let mut adding = 0;
+        for &leaf in leaves {
+            let (world, keys) = self.worlds[&leaf].clone();
+            if self.tree.node(leaf).tick < self.config.lead_in_ticks {
+                jobs.push(Growth::HoldOpening { leaf, world, keys });
+                adding += 1;
+                continue;
+            }
+            let decision = self.game.decision(&world).filter(|d| d.options.len() > 1);
+            let options: Vec<Option<usize>> = match &decision {
+                Some(d) => (0..d.options.len()).map(Some).collect(),
+                None => vec![None],
+            };
+            let would_be = self.tree.len() + adding + options.len();
+            if would_be > self.config.tree_limit {
+                if initial {
+                    return Err(self.tree_too_large(would_be));
+                }
+                return Ok((jobs, true));
+            }
+            adding += options.len();
+            jobs.push(Growth::Branch {
+                leaf,
+                world,
+                keys,
+                options,
+                decision: decision.map(|d| {
+                    let labels = d.options.iter().map(|s| s.to_string()).collect();
+                    DecisionVariable::new(labels, d.default)
+                }),
+            });
+        }
+        Ok((jobs, false))
+    }
+
+    /// Adds the grown children of `leaf` to the tree (the first failure, in option order,
+    /// is the error), with the leaf's decision.
+    fn attach_children(
+        &mut self,
+        leaf: FrameId,
+        children: Vec<GrownChild>,
+        decision: Option<DecisionVariable>,
+    ) -> Result<(), EngineError> {
+        for grown in children {
+            let (child_world, frame, child_keys, tracking) = grown?;
+            self.stats.max_pixels = self.stats.max_pixels.max(frame.len());
+            let child = self
+                .tree
+                .add_child(leaf, frame, tracking)
+                .expect("tracking built from these frames");
+            self.worlds.insert(child, (child_world, child_keys));
+        }
+        if let Some(d) = decision {
+            self.tree
+                .set_decision(leaf, d)
+                .expect("one child per option");
+        }
+        Ok(())
     }
 
     /// During the lead-in the opening frame repeats, every pixel kept by its drone.
@@ -1347,28 +1422,6 @@ impl Engine {
             .add_child(leaf, frame, tracking)
             .expect("identity tracking is valid");
         self.worlds.insert(child, (world, keys));
-    }
-
-    fn check_tracking_speed(
-        &self,
-        parent: &Frame,
-        child: &Frame,
-        tracking: &[crate::model::TrackedPixel],
-        reach: f32,
-    ) -> Result<(), EngineError> {
-        for w in tracking {
-            let distance = parent.pixels()[w.start as usize]
-                .position
-                .distance(child.pixels()[w.end as usize].position);
-            if distance > reach * 1.0001 {
-                return Err(EngineError::TooSlowForSprites {
-                    distance,
-                    reach,
-                    needed: distance / self.config.step as f32,
-                });
-            }
-        }
-        Ok(())
     }
 
     /// The refusal of a game whose tree passed the limit while `would_be` frames were asked
@@ -1420,6 +1473,75 @@ impl Engine {
             hidden_drones: self.planner.drone_count() - root_pixels,
             error: result.err(),
         }
+    }
+}
+
+fn check_tracking_speed(
+    parent: &Frame,
+    child: &Frame,
+    tracking: &[crate::model::TrackedPixel],
+    reach: f32,
+    step: f64,
+) -> Result<(), EngineError> {
+    for w in tracking {
+        let distance = parent.pixels()[w.start as usize]
+            .position
+            .distance(child.pixels()[w.end as usize].position);
+        if distance > reach * 1.0001 {
+            return Err(EngineError::TooSlowForSprites {
+                distance,
+                reach,
+                needed: distance / step as f32,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// What growing a child frame reads, shared by the threads that grow them.
+struct Grower<'a> {
+    game: &'a dyn Game,
+    canvas: &'a SkyCanvas,
+    tree: &'a FrameTree,
+    reach: f32,
+    step: f64,
+    /// Building the opening tree: tracking too fast for the drones is refused.
+    initial: bool,
+}
+
+impl Grower<'_> {
+    /// The child of `leaf` for `option`: the game stepped, its frame, and the tracking from
+    /// the leaf's frame (checked for speed in the opening tree).
+    fn grow(
+        &self,
+        leaf: FrameId,
+        world: &World,
+        keys: &[PixelKey],
+        option: Option<usize>,
+    ) -> GrownChild {
+        let tick = self.tree.node(leaf).tick + 1;
+        let mut child_world = world.clone();
+        step_world(self.game, &mut child_world, option);
+        let (frame, child_keys) = self
+            .canvas
+            .rasterize(&child_world)
+            .map_err(|source| EngineError::Frame { tick, source })?;
+        let parent_frame = &self.tree.node(leaf).frame;
+        if self.initial {
+            let matched = SkyCanvas::tracking(
+                (parent_frame, keys),
+                (&frame, &child_keys),
+                f32::INFINITY,
+                0.0,
+            );
+            check_tracking_speed(parent_frame, &frame, &matched, self.reach, self.step)?;
+        }
+        let reach = self.reach;
+        let mut tracking =
+            SkyCanvas::tracking((parent_frame, keys), (&frame, &child_keys), reach, reach);
+        self.canvas
+            .separate_passes(parent_frame, &frame, &mut tracking);
+        Ok((child_world, frame, child_keys, tracking))
     }
 }
 

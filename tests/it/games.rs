@@ -327,6 +327,28 @@ fn budget_makes_play_deterministic(
     assert!(a == b, "the same show twice");
 }
 
+/// The engine's parallel parts (the game's new frames, the step check, the verifier) change
+/// how fast a show is made, never which show: the same seed and inputs give the same show on
+/// 1, 2 and 16 threads, branching game and all.
+#[test]
+fn the_show_is_the_same_on_any_number_of_threads() {
+    use swarmcade::controller::{Driver, run_headless};
+    let fly = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        pool.install(|| {
+            let mut engine = budgeted_engine("invaders", 5, |_| {});
+            run_headless(&mut engine, &mut Driver::Autoplay(5), 80, |_, _| {});
+            engine.finished_show().0
+        })
+    };
+    let one = fly(1);
+    assert!(fly(2) == one, "2 threads fly another show than 1");
+    assert!(fly(16) == one, "16 threads fly another show than 1");
+}
+
 /// After a loss, a sprite pixel whose way is blocked by the lost drone goes short for a frame.
 /// The step check used to demand that its drone carry it on all the same, refused every such
 /// step and held the show (273 refused steps in 1,200 ticks of the reliability issue's run).
