@@ -247,53 +247,70 @@ fn rehearse_demand(
     reach: f32,
     seed: u64,
 ) -> Result<Vec<glam::Vec3>, EngineError> {
+    // The rehearsals are independent: they run on every core, their demand joined in order.
+    // (The first failure in rehearsal order is the error, whichever thread met it first.)
+    let rehearsals: Vec<Result<Vec<glam::Vec3>, EngineError>> = (0..REHEARSALS)
+        .into_par_iter()
+        .map(|rehearsal| rehearse(game, world, canvas, reach, seed, rehearsal))
+        .collect();
+    let rehearsals: Vec<Vec<glam::Vec3>> = rehearsals.into_iter().collect::<Result<_, _>>()?;
+    Ok(cap_repeats(rehearsals.concat()))
+}
+
+/// The demand one rehearsal of [`rehearse_demand`] finds.
+fn rehearse(
+    game: &dyn Game,
+    world: &World,
+    canvas: &SkyCanvas,
+    reach: f32,
+    seed: u64,
+    rehearsal: u64,
+) -> Result<Vec<glam::Vec3>, EngineError> {
     let mut demand = Vec::new();
-    for rehearsal in 0..REHEARSALS {
-        let mut world = world.clone();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e4e_a25e ^ rehearsal);
-        let (mut frame, mut keys) = canvas
-            .rasterize(&world)
-            .map_err(|source| EngineError::Frame { tick: 0, source })?;
-        for tick in 1..=REHEARSAL_TICKS {
-            if world.game_over {
-                break;
-            }
-            let option = game
-                .decision(&world)
-                .map(|d| rng.random_range(0..d.options.len().max(1)));
-            step_world(game, &mut world, option);
-            let (next, next_keys) = canvas
-                .rasterize(&world)
-                .map_err(|source| EngineError::Frame { tick, source })?;
-            let carried: FxHashSet<u32> =
-                SkyCanvas::tracking((&frame, &keys), (&next, &next_keys), reach, reach)
-                    .into_iter()
-                    .map(|w| w.end)
-                    .collect();
-            // A pixel with one of the frame before within reach is served by the drone there
-            // (a score redrawn in place, a sprite re-spawned where it was): no demand.
-            let mut before = SpatialHash::new(reach.max(0.1));
-            for (k, p) in frame.pixels().iter().enumerate() {
-                before.insert(p.position, k as u32);
-            }
-            let near_before = |at: glam::Vec3| {
-                let mut near = false;
-                before.for_each_near(at, reach, |k| {
-                    near |= frame.pixels()[k as usize].position.distance(at) <= reach;
-                });
-                near
-            };
-            demand.extend(
-                next.pixels()
-                    .iter()
-                    .enumerate()
-                    .filter(|(j, p)| !carried.contains(&(*j as u32)) && !near_before(p.position))
-                    .map(|(_, p)| p.position),
-            );
-            (frame, keys) = (next, next_keys);
+    let mut world = world.clone();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e4e_a25e ^ rehearsal);
+    let (mut frame, mut keys) = canvas
+        .rasterize(&world)
+        .map_err(|source| EngineError::Frame { tick: 0, source })?;
+    for tick in 1..=REHEARSAL_TICKS {
+        if world.game_over {
+            break;
         }
+        let option = game
+            .decision(&world)
+            .map(|d| rng.random_range(0..d.options.len().max(1)));
+        step_world(game, &mut world, option);
+        let (next, next_keys) = canvas
+            .rasterize(&world)
+            .map_err(|source| EngineError::Frame { tick, source })?;
+        let carried: FxHashSet<u32> =
+            SkyCanvas::tracking((&frame, &keys), (&next, &next_keys), reach, reach)
+                .into_iter()
+                .map(|w| w.end)
+                .collect();
+        // A pixel with one of the frame before within reach is served by the drone there
+        // (a score redrawn in place, a sprite re-spawned where it was): no demand.
+        let mut before = SpatialHash::new(reach.max(0.1));
+        for (k, p) in frame.pixels().iter().enumerate() {
+            before.insert(p.position, k as u32);
+        }
+        let near_before = |at: glam::Vec3| {
+            let mut near = false;
+            before.for_each_near(at, reach, |k| {
+                near |= frame.pixels()[k as usize].position.distance(at) <= reach;
+            });
+            near
+        };
+        demand.extend(
+            next.pixels()
+                .iter()
+                .enumerate()
+                .filter(|(j, p)| !carried.contains(&(*j as u32)) && !near_before(p.position))
+                .map(|(_, p)| p.position),
+        );
+        (frame, keys) = (next, next_keys);
     }
-    Ok(cap_repeats(demand))
+    Ok(demand)
 }
 
 /// Most times one place counts in the demand: a place wanted every tick (a character's jump
