@@ -1,5 +1,11 @@
 use glam::Vec3;
 use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
+
+/// A cell's ids, stored inline up to four (most cells hold one or two drones): a grid of
+/// 16,000 drones then clones without an allocation per cell, which the planner does for
+/// every trial.
+type Ids = SmallVec<[u32; 4]>;
 
 /// A uniform grid over 3D space mapping cells to small id lists: the broad phase for
 /// neighbour queries. Insert and remove are O(1) on average; a query visits the cells overlapping
@@ -7,7 +13,7 @@ use rustc_hash::FxHashMap;
 #[derive(Clone, Debug)]
 pub struct SpatialHash {
     cell: f32,
-    cells: FxHashMap<(i32, i32, i32), Vec<u32>>,
+    cells: FxHashMap<(i32, i32, i32), Ids>,
 }
 
 impl SpatialHash {
@@ -73,7 +79,7 @@ impl SpatialHash {
 
     /// Number of ids stored.
     pub fn len(&self) -> usize {
-        self.cells.values().map(Vec::len).sum()
+        self.cells.values().map(|ids| ids.len()).sum()
     }
 
     /// Whether nothing is stored.
