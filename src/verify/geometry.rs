@@ -1,6 +1,6 @@
-//! The verifier's own geometry, in `f64`: piecewise-linear paths, the closed-form closest
-//! approach of two linear motions, and a sorted-cell point index. Written apart from
-//! `crate::motion` on purpose, so that a bug there cannot hide itself here.
+//! The verifier's own geometry, in `f64`: piecewise-linear paths and a uniform-cell point index
+//! (for the frames' pixels). Written apart from `crate::motion` on purpose, so that a bug there
+//! cannot hide itself here; the distances between drones are parry's ([`super::approach`]).
 
 use glam::DVec3;
 
@@ -83,87 +83,6 @@ pub(crate) fn between(a: Point, b: Point, t: f64) -> DVec3 {
     }
     let s = ((t - a.0) / span).clamp(0.0, 1.0);
     a.1 + (b.1 - a.1) * s
-}
-
-/// Closest approach of the relative motion `r(u) = r0 + (r1 - r0)·u`, `u ∈ [0, 1]`:
-/// returns `(distance, u)` at the minimum. Closed form: `u* = clamp(-r0·v / |v|², 0, 1)`.
-pub(crate) fn closest_linear(r0: DVec3, r1: DVec3) -> (f64, f64) {
-    let v = r1 - r0;
-    let vv = v.length_squared();
-    let u = if vv > 0.0 {
-        (-r0.dot(v) / vv).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let u = if u.is_finite() { u } else { 0.0 };
-    ((r0 + v * u).length(), u)
-}
-
-/// The closest approach of two drones over one time window.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub(crate) struct Approach {
-    /// Least distance over the window.
-    pub distance: f64,
-    /// When it happens (the earliest such time).
-    pub t: f64,
-    /// Distance at the window's start.
-    pub start: f64,
-    /// Distance at the window's end.
-    pub end: f64,
-}
-
-/// Exact closest approach of two piecewise-linear paths that cover the same window (both start
-/// at the same time and end at the same time). Breakpoints of both are merged, and on every
-/// piece where both move linearly the closed form is used.
-pub(crate) fn closest_approach(a: &[Point], b: &[Point]) -> Approach {
-    let (Some(&a0), Some(&b0)) = (a.first(), b.first()) else {
-        return Approach {
-            distance: f64::INFINITY,
-            t: 0.0,
-            start: f64::INFINITY,
-            end: f64::INFINITY,
-        };
-    };
-    let start = a0.1.distance(b0.1);
-    let mut best = (start, a0.0);
-    let (mut i, mut j) = (0usize, 0usize);
-    let (mut s0, mut pa0, mut pb0) = (a0.0, a0.1, b0.1);
-    while i + 1 < a.len() || j + 1 < b.len() {
-        let ta = a.get(i + 1).map_or(f64::INFINITY, |p| p.0);
-        let tb = b.get(j + 1).map_or(f64::INFINITY, |p| p.0);
-        let s1 = ta.min(tb);
-        let pa1 = if ta <= s1 {
-            a[i + 1].1
-        } else if i + 1 < a.len() {
-            between(a[i], a[i + 1], s1)
-        } else {
-            a[i].1
-        };
-        let pb1 = if tb <= s1 {
-            b[j + 1].1
-        } else if j + 1 < b.len() {
-            between(b[j], b[j + 1], s1)
-        } else {
-            b[j].1
-        };
-        let (d, u) = closest_linear(pa0 - pb0, pa1 - pb1);
-        if d < best.0 {
-            best = (d, s0 + (s1 - s0) * u);
-        }
-        if ta <= s1 {
-            i += 1;
-        }
-        if tb <= s1 {
-            j += 1;
-        }
-        (s0, pa0, pb0) = (s1, pa1, pb1);
-    }
-    Approach {
-        distance: best.0,
-        t: best.1,
-        start,
-        end: pa0.distance(pb0),
-    }
 }
 
 /// Integer cell of a coordinate (saturating for huge values, 0 for NaN).
@@ -344,38 +263,6 @@ mod tests {
 
     fn p(t: f64, x: f64, y: f64, z: f64) -> Point {
         (t, DVec3::new(x, y, z))
-    }
-
-    #[test]
-    fn closest_linear_finds_interior_minimum() {
-        // Passes the origin at u = 0.5 at distance 1.
-        let (d, u) = closest_linear(DVec3::new(-1.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 0.0));
-        assert!((d - 1.0).abs() < 1e-12 && (u - 0.5).abs() < 1e-12);
-        let (d, u) = closest_linear(DVec3::new(2.0, 0.0, 0.0), DVec3::new(3.0, 0.0, 0.0));
-        assert!((d - 2.0).abs() < 1e-12 && u == 0.0);
-        let (d, _) = closest_linear(DVec3::ONE, DVec3::ONE);
-        assert!((d - 3f64.sqrt()).abs() < 1e-12);
-    }
-
-    #[test]
-    fn approach_merges_breakpoints_of_both_paths() {
-        // a waits until t = 0.5 then moves along x; b moves along -x from the start.
-        let a = [
-            p(0.0, 0.0, 0.0, 0.0),
-            p(0.5, 0.0, 0.0, 0.0),
-            p(1.0, 1.0, 0.0, 0.0),
-        ];
-        let b = [p(0.0, 3.0, 1.0, 0.0), p(1.0, 1.0, 1.0, 0.0)];
-        let ap = closest_approach(&a, &b);
-        // Dense check.
-        let mut best = f64::INFINITY;
-        for k in 0..=100_000 {
-            let t = k as f64 / 100_000.0;
-            best = best.min(position_at(&a, t).distance(position_at(&b, t)));
-        }
-        assert!((ap.distance - best).abs() < 1e-6, "{ap:?} vs {best}");
-        assert!((ap.start - 10f64.sqrt()).abs() < 1e-12);
-        assert!((ap.end - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! The independent verifier: judges a flown [`Show`] — drone trajectories, lights and the frames
-//! that were meant to be shown — without sharing any decision code with the planner. This module
-//! owns its own geometry (closed-form closest approach of linear motions, a uniform-grid broad
-//! phase) and reports every breach it finds as a [`Breach`] in a [`Report`]:
+//! that were meant to be shown — without sharing any decision code with the planner. The distances
+//! between drones rest on parry3d (`parry3d-f64`), a collision-detection library, and on no
+//! geometry of the planner's: its BVH over the swept boxes for the broad phase, its linear shape
+//! cast of two balls and its point-on-segment projection for the closest approach. The module
+//! reports every breach it finds as a [`Breach`] in a [`Report`]:
 //!
 //! * **separation** in continuous time between every pair of drones ([`Breach::Separation`]);
 //! * **speed** of every path segment ([`Breach::Speed`]) and **ground** ([`Breach::UnderGround`]);
@@ -19,6 +21,7 @@
 //! reported as [`Breach::Malformed`] and the offending part is left out of the other checks.
 //! The rules and tolerances are documented for users in `docs/show-format.md`.
 
+mod approach;
 mod breach;
 mod geometry;
 mod lights;

@@ -2,23 +2,41 @@
 //!
 //! The time axis from the first to the last waypoint of any drone is cut into windows no longer
 //! than a tick and no longer than the time a drone at full speed needs to cross the safe
-//! distance. In each window every drone's path is clipped to the window; a uniform grid of the
-//! swept boxes (grown by half the safe distance) gives the candidate pairs, and the exact
-//! closest approach of the two piecewise-linear paths (breakpoints of both merged) decides.
+//! distance. In each window every drone's path is clipped to the window; parry's BVH over the
+//! swept boxes (grown by half the safe distance) gives the candidate pairs, those whose boxes
+//! overlap, and parry's linear shape cast and point projection decide on each piece of the two
+//! piecewise-linear paths (breakpoints of both merged; see [`super::approach`]).
 //!
 //! A pair in which neither drone moves during a window (after the first) is skipped: its
 //! distance is constant there and equal to the distance at the end of the previous window, which
-//! was already checked. Windows run in parallel; contacts of one pair that continue from one
-//! window to the next are merged into one.
+//! was already checked. Windows run in parallel, in a few runs of consecutive ones per thread;
+//! each run keeps one BVH, refitted from window to window and rebuilt every [`REBUILD`] windows.
+//! Contacts of one pair that continue from one window to the next are merged into one.
 
-use super::geometry::{CellGrid, Cursors, Point, cell_of, closest_approach, position_from};
+use super::approach::approach;
+use super::geometry::{Cursors, Point, position_from};
 use glam::DVec3;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Vector;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 use rayon::prelude::*;
 
 /// Most windows one sweep uses (longer shows get longer windows; results stay exact).
 const MAX_WINDOWS: usize = 1 << 20;
 /// Most windows × drones one sweep uses.
 const MAX_DRONE_WINDOWS: usize = 200_000_000;
+/// A run of windows rebuilds its BVH this often, and refits it in between: the boxes move little
+/// from one window to the next, so the tree stays good for a while, and a refit costs a tenth
+/// of a build or less (16,000 drones: about 0.5 ms against 7–10 ms).
+const REBUILD: usize = 32;
+/// Runs of consecutive windows per thread. Each run starts with a BVH build, so fewer and longer
+/// runs are cheaper (16,000 drones, 101 windows on 2 threads: 8 runs a thread cost 1.55× the
+/// CPU time of 2); more would only balance uneven windows better.
+const RUNS_PER_THREAD: usize = 2;
+/// Pieces are measured when the cast finds them within the threshold or the closest distance
+/// so far, grown by this fraction: enough that rounding in the cast never hides a piece that
+/// the projection would find closer (see [`Ctx::window`]).
+const REACH_SLACK: f64 = 1e-6;
 
 /// One continuous contact of two drones below the threshold.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -35,6 +53,12 @@ pub(crate) struct Contact {
 
 /// The closest pair found, `(distance, a, b, t)`.
 pub(crate) type Closest = (f64, u32, u32, f64);
+
+/// Whether `c` beats `best`: nearer, then earlier, then the lower pair. A total order, so that
+/// the closest pair does not depend on the order in which pairs are met (or on the threads).
+fn beats(c: Closest, best: Option<Closest>) -> bool {
+    best.is_none_or(|b| (c.0, c.3, c.1, c.2) < (b.0, b.3, b.1, b.2))
+}
 
 /// Everything the sweep found.
 #[derive(Clone, Debug, Default)]
@@ -69,15 +93,44 @@ struct SubPaths {
 /// sequentially, and each window's clipped paths lie together (cache misses dominated before).
 const BLOCK: usize = 8;
 
+/// Working memory of one run of windows.
 #[derive(Default)]
 struct Scratch {
-    lo: Vec<DVec3>,
-    hi: Vec<DVec3>,
+    /// Each drone's swept box in the window, grown by half the safe distance.
+    boxes: Vec<Aabb>,
+    /// Whether the drone moves during the window.
     moving: Vec<bool>,
-    big: Vec<bool>,
-    items: Vec<([i64; 3], u32)>,
-    grid: CellGrid,
-    bigs: Vec<u32>,
+    /// The BVH over `boxes` (leaf `slot` is drone `live[slot]`) and its workspace.
+    bvh: Bvh,
+    workspace: BvhWorkspace,
+    /// Windows since the BVH was last built from scratch (`None`: never).
+    since_build: Option<usize>,
+}
+
+impl Scratch {
+    /// Brings the BVH up to `boxes`: refits it, or rebuilds it every [`REBUILD`] windows and
+    /// at the start of a run.
+    fn refresh_bvh(&mut self) {
+        match self.since_build {
+            Some(k) => {
+                for (slot, b) in self.boxes.iter().enumerate() {
+                    self.bvh.insert_or_update_partially(*b, slot as u32, 0.0);
+                }
+                if k.saturating_add(1) < REBUILD {
+                    self.bvh.refit_without_opt();
+                    self.since_build = Some(k + 1);
+                } else {
+                    self.bvh
+                        .rebuild(&mut self.workspace, BvhBuildStrategy::Binned);
+                    self.since_build = Some(0);
+                }
+            }
+            None => {
+                self.bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &self.boxes);
+                self.since_build = Some(0);
+            }
+        }
+    }
 }
 
 /// Parameters of one sweep.
@@ -87,7 +140,7 @@ pub(crate) struct SweepParams {
     pub safe: f64,
     /// A pair is in contact when closer than this.
     pub threshold: f64,
-    /// Speed limit (for sizing windows and cells); non-positive or NaN when unknown.
+    /// Speed limit (for sizing windows); non-positive or NaN when unknown.
     pub max_speed: f64,
     /// Seconds per tick; non-positive or NaN when unknown.
     pub step: f64,
@@ -141,48 +194,44 @@ pub(crate) fn sweep(paths: &[Vec<Point>], params: SweepParams) -> Sweep {
             t_lo + k as f64 * window
         }
     };
-    let reach = if speed_known {
-        params.max_speed * window
-    } else {
-        0.0
-    };
-    let cell = ((safe + reach) * (1.0 + 1e-9)).max(1e-3);
     let ctx = Ctx {
         paths,
         live: &live,
         margin: safe / 2.0,
-        cell,
         threshold: params.threshold,
     };
-    // Consecutive windows per task, so that each drone's cursor only steps forward.
-    let chunk = n_windows.div_ceil(rayon::current_num_threads() * 8).max(1);
+    // Consecutive windows per task, so that each drone's cursor only steps forward and the
+    // task's BVH is refitted from one window to the next.
+    let chunk = n_windows
+        .div_ceil(rayon::current_num_threads() * RUNS_PER_THREAD)
+        .max(1);
     let starts: Vec<usize> = (0..n_windows).step_by(chunk).collect();
-    let per_window: Vec<(Vec<Hit>, Option<Closest>)> = starts
+    let per_run: Vec<(Vec<Hit>, Option<Closest>)> = starts
         .into_par_iter()
         .map(|k0| {
             let mut scratch = Scratch::default();
             let mut cursors = Cursors::new(live.len());
             let mut subs: Vec<SubPaths> = (0..BLOCK).map(|_| SubPaths::default()).collect();
             let k1 = (k0 + chunk).min(n_windows);
-            let mut out = Vec::with_capacity(k1 - k0);
+            let mut hits = Vec::new();
+            let mut closest = None;
             for b0 in (k0..k1).step_by(BLOCK) {
                 let b1 = (b0 + BLOCK).min(k1);
                 let bounds: Vec<(f64, f64)> = (b0..b1).map(|k| (bound(k), bound(k + 1))).collect();
                 ctx.clip(&mut cursors, &mut subs, &bounds);
                 for (j, k) in (b0..b1).enumerate() {
-                    out.push(ctx.window(&mut scratch, &subs[j], k));
+                    ctx.window(&mut scratch, &subs[j], k, &mut hits, &mut closest);
                 }
             }
-            out
+            (hits, closest)
         })
-        .flatten_iter()
         .collect();
     let mut closest: Option<Closest> = None;
     let mut hits = Vec::new();
-    for (h, c) in per_window {
+    for (h, c) in per_run {
         hits.extend(h);
         if let Some(c) = c
-            && closest.is_none_or(|b| c.0 < b.0)
+            && beats(c, closest)
         {
             closest = Some(c);
         }
@@ -226,7 +275,6 @@ struct Ctx<'a> {
     paths: &'a [Vec<Point>],
     live: &'a [u32],
     margin: f64,
-    cell: f64,
     threshold: f64,
 }
 
@@ -259,15 +307,24 @@ impl Ctx<'_> {
         }
     }
 
-    /// Checks window `k`, whose clipped paths are `sub`.
-    fn window(&self, s: &mut Scratch, sub: &SubPaths, k: usize) -> (Vec<Hit>, Option<Closest>) {
+    /// Checks window `k`, whose clipped paths are `sub`: adds its contacts to `hits` and keeps
+    /// `closest` the closest pair met so far in the run.
+    ///
+    /// A piece is measured only when the cast finds the pair within the larger of the threshold
+    /// and the closest distance so far (grown by [`REACH_SLACK`]): a piece farther apart than
+    /// both can neither be a contact nor beat the closest pair, so `closest` is still the exact
+    /// closest pair of all candidates.
+    fn window(
+        &self,
+        s: &mut Scratch,
+        sub: &SubPaths,
+        k: usize,
+        hits: &mut Vec<Hit>,
+        closest: &mut Option<Closest>,
+    ) {
         let n = self.live.len();
-        s.lo.clear();
-        s.hi.clear();
+        s.boxes.clear();
         s.moving.clear();
-        s.big.clear();
-        s.items.clear();
-        s.bigs.clear();
         for slot in 0..n {
             let pts = &sub.pts[sub.offs[slot]..sub.offs[slot + 1]];
             let p0 = pts[0].1;
@@ -277,42 +334,40 @@ impl Ctx<'_> {
                 hi = hi.max(p);
                 moving |= p != p0;
             }
-            let lo = lo - DVec3::splat(self.margin);
-            let hi = hi + DVec3::splat(self.margin);
-            let slot = slot as u32;
-            let big = (hi - lo).max_element() > self.cell;
-            s.lo.push(lo);
-            s.hi.push(hi);
+            let (lo, hi) = (
+                lo - DVec3::splat(self.margin),
+                hi + DVec3::splat(self.margin),
+            );
+            s.boxes.push(Aabb::new(
+                Vector::new(lo.x, lo.y, lo.z),
+                Vector::new(hi.x, hi.y, hi.z),
+            ));
             s.moving.push(moving);
-            s.big.push(big);
-            if big {
-                s.bigs.push(slot);
-            } else {
-                s.items.push((cell_of(lo, self.cell), slot));
-            }
         }
-        s.grid.rebuild(&s.items);
+        s.refresh_bvh();
 
         let first_window = k == 0;
-        let needs = |m: &[bool], a: usize, b: usize| first_window || m[a] || m[b];
-        // Of the two drones of a pair, the one that looks the pair up.
-        let turn = |m: &[bool], a: usize, b: usize| {
-            if m[a] == m[b] { a < b } else { m[a] }
-        };
-        let mut hits = Vec::new();
-        let mut closest: Option<Closest> = None;
-        let mut check = |s: &Scratch, a: usize, b: usize| {
-            let (la, ha, lb, hb) = (s.lo[a], s.hi[a], s.lo[b], s.hi[b]);
-            if la.cmpgt(hb).any() || lb.cmpgt(ha).any() {
+        let Scratch {
+            moving,
+            bvh,
+            workspace,
+            ..
+        } = s;
+        bvh.traverse_bvtt_single_tree::<false>(workspace, &mut |x, y| {
+            let (x, y) = (x as usize, y as usize);
+            if !(first_window || moving[x] || moving[y]) {
                 return;
             }
-            let pa = &sub.pts[sub.offs[a]..sub.offs[a + 1]];
-            let pb = &sub.pts[sub.offs[b]..sub.offs[b + 1]];
-            let ap = closest_approach(pa, pb);
-            let (da, db) = (self.live[a], self.live[b]);
+            let reach =
+                closest.map_or(f64::INFINITY, |c| c.0.max(self.threshold)) * (1.0 + REACH_SLACK);
+            let pa = &sub.pts[sub.offs[x]..sub.offs[x + 1]];
+            let pb = &sub.pts[sub.offs[y]..sub.offs[y + 1]];
+            let ap = approach(pa, pb, reach);
+            let (da, db) = (self.live[x], self.live[y]);
             let (da, db) = (da.min(db), da.max(db));
-            if closest.is_none_or(|c| ap.distance < c.0) {
-                closest = Some((ap.distance, da, db, ap.t));
+            let c = (ap.distance, da, db, ap.t);
+            if ap.distance.is_finite() && beats(c, *closest) {
+                *closest = Some(c);
             }
             if ap.distance < self.threshold {
                 hits.push(Hit {
@@ -325,30 +380,7 @@ impl Ctx<'_> {
                     ends_in: ap.end < self.threshold,
                 });
             }
-        };
-        for a in 0..n {
-            if !first_window && !s.moving[a] && !s.big[a] {
-                continue; // a still drone in the grid is looked up by the movers near it
-            }
-            if s.big[a] {
-                for b in 0..n {
-                    if b != a && needs(&s.moving, a, b) && (!s.big[b] || turn(&s.moving, a, b)) {
-                        check(s, a, b);
-                    }
-                }
-                continue;
-            }
-            let lo = cell_of(s.lo[a], self.cell);
-            let hi = cell_of(s.hi[a], self.cell);
-            let from = lo.map(|c| c.saturating_sub(1));
-            s.grid.for_each_in(from, hi, |b| {
-                let b = b as usize;
-                if b != a && needs(&s.moving, a, b) && turn(&s.moving, a, b) {
-                    check(s, a, b);
-                }
-            });
-        }
-        (hits, closest)
+        });
     }
 }
 
