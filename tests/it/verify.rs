@@ -154,6 +154,67 @@ fn crossing_drones_are_named_with_time_and_distance() {
     assert!((r.min_separation.0 - 0.2).abs() < 1e-5);
 }
 
+/// Two drones crossing at 7 m/s each on one long segment apiece (waypoints at 0 s and 2 s only),
+/// passing `gap` apart, diagonally in y and z so that their boxes overlap on every axis, at
+/// t = 1.05 s: in the middle of a segment and of a 0.1 s window. At the window's ends, and at
+/// every waypoint, they are more than the safe distance apart, so only the continuous check can
+/// see the pass.
+fn crossing_at(gap: f32) -> Show {
+    let off = gap / 2f32.sqrt();
+    let a = track(&[(0.0, [-7.35, 0.0, 10.0]), (2.0, [6.65, 0.0, 10.0])], &[]);
+    let b = track(
+        &[
+            (0.0, [7.35, off, 10.0 + off]),
+            (2.0, [-6.65, off, 10.0 + off]),
+        ],
+        &[],
+    );
+    Show {
+        step: 0.1,
+        limits: Limits::default(),
+        drones: vec![a, b],
+        frames: vec![],
+    }
+}
+
+#[test]
+fn a_near_miss_in_the_middle_of_a_segment_is_caught() {
+    let show = crossing_at(0.9 * 1.5);
+    // Sampled at the window's ends the pair looks clear (1.52 m).
+    for t in [1.0, 1.1] {
+        let d = show.drones[0]
+            .path
+            .position_at(t)
+            .distance(show.drones[1].path.position_at(t));
+        assert!(d > 1.5, "{t}: {d}");
+    }
+    let r = check(&show);
+    let seps = of_kind(&r, BreachKind::Separation);
+    assert_eq!(seps.len(), 1, "{}", lines(&r));
+    match *seps[0] {
+        Breach::Separation { a, b, t, distance } => {
+            assert_eq!((a, b), (DroneId(0), DroneId(1)));
+            assert!((t - 1.05).abs() < 1e-6, "{t}");
+            assert!((distance - 1.35).abs() < 1e-5, "{distance}");
+        }
+        ref other => panic!("{other:?}"),
+    }
+    assert_eq!(r.counts.total(), 1, "{}", lines(&r));
+}
+
+#[test]
+fn a_pass_just_outside_the_safe_distance_is_clean_and_measured() {
+    let r = check(&crossing_at(1.1 * 1.5));
+    assert!(r.is_clean(), "{}", lines(&r));
+    // The boxes overlap, so the pair was measured: the closest approach is exact.
+    let (d, a, b, t) = r.min_separation;
+    assert_eq!((a, b), (DroneId(0), DroneId(1)));
+    assert!(
+        (d - 1.65).abs() < 1e-5 && (t - 1.05).abs() < 1e-6,
+        "{d} at {t}"
+    );
+}
+
 #[test]
 fn too_fast_segment_is_a_speed_breach() {
     let mut show = clean_show();
@@ -472,6 +533,53 @@ fn brute_min(show: &Show) -> f64 {
     best
 }
 
+/// Least distance of each pair `(a, b, distance)` by sampling every 0.1 ms.
+fn brute_pairs(show: &Show) -> Vec<(usize, usize, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for d in &show.drones {
+        let w = d.path.waypoints();
+        lo = lo.min(w[0].t);
+        hi = hi.max(w[w.len() - 1].t);
+    }
+    let n = show.drones.len();
+    let mut best = vec![f64::INFINITY; n * n];
+    let steps = ((hi - lo) / 1e-4).ceil() as usize;
+    for k in 0..=steps {
+        let t = (lo + k as f64 * 1e-4).min(hi);
+        let p: Vec<Vec3> = show.drones.iter().map(|d| d.path.position_at(t)).collect();
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = p[i].as_dvec3().distance(p[j].as_dvec3());
+                best[i * n + j] = best[i * n + j].min(d);
+            }
+        }
+    }
+    (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .map(|(i, j)| (i, j, best[i * n + j]))
+        .collect()
+}
+
+/// A drone on 2 to 6 waypoints at random times (gaps of 30 ms to 0.7 s), in a 6 × 3 × 4 m box.
+fn wavy_drone() -> impl Strategy<Value = Vec<(f64, [f32; 3])>> {
+    let point = || [0.0f32..6.0, 0.0f32..3.0, 5.0f32..9.0];
+    (
+        0.0f64..0.5,
+        prop::collection::vec((0.03f64..0.7, point()), 2..7),
+    )
+        .prop_map(|(t0, steps)| {
+            let mut t = t0;
+            steps
+                .into_iter()
+                .map(|(dt, p)| {
+                    let at = (t, p);
+                    t += dt;
+                    at
+                })
+                .collect()
+        })
+}
+
 fn line_drone() -> impl Strategy<Value = (f64, f64, [f32; 3], [f32; 3])> {
     let point = || [0.0f32..10.0, 0.0f32..4.0, 5.0f32..12.0];
     (0.0f64..1.0, 0.5f64..2.0, point(), point())
@@ -508,6 +616,51 @@ proptest! {
         if brute < 1.5 {
             let exact = r.min_separation.0 as f64;
             prop_assert!(exact <= brute + 1e-5 && exact >= brute - slack, "brute {brute}, exact {exact}");
+        }
+    }
+
+    /// Random piecewise-linear shows (2 to 6 waypoints per drone, at any times, not ticks):
+    /// every contact the verifier reports is real, every pair that the 1 ms sampling finds
+    /// too close is reported, and the closest pair's distance agrees with the sampling.
+    #[test]
+    fn separation_agrees_with_dense_sampling_on_piecewise_paths(
+        paths in prop::collection::vec(wavy_drone(), 2..6),
+    ) {
+        let drones: Vec<DroneTrack> = paths.iter().map(|p| track(p, &[])).collect();
+        let show = Show {
+            step: 0.1,
+            limits: Limits { max_speed: 100.0, safe_distance: 1.5 },
+            drones,
+            frames: vec![],
+        };
+        let r = check(&show);
+        let near = brute_pairs(&show);
+        // Drones fly at most ≈ 6·√3/0.03 ≈ 350 m/s, so sampling every 0.1 ms misses at most
+        // ≈ 35 mm of a pair's least distance.
+        let slack = 0.04;
+        let thr = 1.5 - 1e-4;
+        let reported = |a: usize, b: usize| {
+            r.breaches.iter().any(|x| matches!(*x, Breach::Separation { a: ra, b: rb, .. }
+                if (ra.0 as usize, rb.0 as usize) == (a, b)))
+        };
+        for &(a, b, brute) in &near {
+            if brute < thr - slack {
+                prop_assert!(reported(a, b), "d{a}–d{b} sampled {brute}: {}", lines(&r));
+            }
+        }
+        for x in &r.breaches {
+            let Breach::Separation { a, b, t, distance } = *x else { continue };
+            let (pa, pb) = (&show.drones[a.0 as usize].path, &show.drones[b.0 as usize].path);
+            let at = pa.position_at(t).distance(pb.position_at(t));
+            prop_assert!((at - distance).abs() < 1e-4, "{x}: {at} at t");
+            prop_assert!((distance as f64) < thr, "{x}");
+            let brute = near.iter().find(|n| (n.0, n.1) == (a.0 as usize, b.0 as usize)).unwrap().2;
+            prop_assert!(distance as f64 >= brute - slack, "{x}: sampled {brute}");
+        }
+        let brute = near.iter().map(|n| n.2).fold(f64::INFINITY, f64::min);
+        if brute < 1.5 {
+            let exact = r.min_separation.0 as f64;
+            prop_assert!(exact <= brute + 1e-5 && exact >= brute - slack, "sampled {brute}, exact {exact}");
         }
     }
 
