@@ -27,7 +27,7 @@ const MAX_WINDOWS: usize = 1 << 20;
 const MAX_DRONE_WINDOWS: usize = 200_000_000;
 /// A run of windows rebuilds its BVH this often, and refits it in between: the boxes move little
 /// from one window to the next, so the tree stays good for a while, and a refit costs a tenth
-/// of a build or less (16,000 drones: about 0.5 ms against 7–10 ms).
+/// of a build or less (16,000 drones: 0.3–0.5 ms against 7–10 ms).
 const REBUILD: usize = 32;
 /// Runs of consecutive windows per thread. Each run starts with a BVH build, so fewer and longer
 /// runs are cheaper (16,000 drones, 101 windows on 2 threads: 8 runs a thread cost 1.55× the
@@ -536,5 +536,15 @@ mod tests {
         };
         assert!(sweep(&one, bad).contacts.is_empty());
         assert_eq!(sweep(&one, params()).contacts.len(), 1);
+        // The largest coordinates a show can hold (f32), and a jump across all of space.
+        let big = f32::MAX as f64;
+        let far = vec![
+            line(0.0, DVec3::splat(-big), 1.0, DVec3::splat(big)),
+            line(0.0, DVec3::splat(big), 1.0, DVec3::splat(-big)),
+            line(0.0, DVec3::splat(big), 1.0, DVec3::splat(big)),
+            line(0.0, DVec3::ZERO, 1.0, DVec3::ZERO),
+        ];
+        let s = sweep(&far, params());
+        assert!(s.contacts.iter().any(|c| (c.a, c.b) == (0, 1)), "{s:?}");
     }
 }
