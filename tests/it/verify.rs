@@ -511,6 +511,19 @@ fn stored_breaches_are_capped_but_all_counted() {
 
 // ---- Property tests --------------------------------------------------------------------------
 
+/// A show of `drones` without frames, at speeds no test here reaches, safe distance 1.5 m.
+fn fast_show(drones: Vec<DroneTrack>) -> Show {
+    Show {
+        step: 0.1,
+        limits: Limits {
+            max_speed: 100.0,
+            safe_distance: 1.5,
+        },
+        drones,
+        frames: vec![],
+    }
+}
+
 /// Least distance over all pairs by sampling every millisecond.
 fn brute_min(show: &Show) -> f64 {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -594,12 +607,7 @@ proptest! {
             .iter()
             .map(|&(t0, dt, a, b)| track(&[(t0, a), (t0 + dt, b)], &[]))
             .collect();
-        let show = Show {
-            step: 0.1,
-            limits: Limits { max_speed: 100.0, safe_distance: 1.5 },
-            drones,
-            frames: vec![],
-        };
+        let show = fast_show(drones);
         let r = check(&show);
         let brute = brute_min(&show);
         // Drones fly at most 10·√3/0.5 ≈ 35 m/s, so sampling every 1 ms misses at most
@@ -627,12 +635,7 @@ proptest! {
         paths in prop::collection::vec(wavy_drone(), 2..6),
     ) {
         let drones: Vec<DroneTrack> = paths.iter().map(|p| track(p, &[])).collect();
-        let show = Show {
-            step: 0.1,
-            limits: Limits { max_speed: 100.0, safe_distance: 1.5 },
-            drones,
-            frames: vec![],
-        };
+        let show = fast_show(drones);
         let r = check(&show);
         let near = brute_pairs(&show);
         // Drones fly at most ≈ 6·√3/0.03 ≈ 350 m/s, so sampling every 0.1 ms misses at most
