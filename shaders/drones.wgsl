@@ -31,9 +31,13 @@ fn vs_drone(@builtin(vertex_index) vi: u32, drone: DroneIn) -> DroneOut {
     let lit = max(max(drone.color.r, drone.color.g), drone.color.b) > 0.0;
     let center = g.view_proj * vec4<f32>(drone.position, 1.0);
     // Hidden dark drones, dark drones in the trail pass and drones behind the eye: a point
-    // outside the clip volume, so the quad has no area.
-    let hide_dark = !lit && (g.sprite.z < 0.5 || g.flags.x > 0.5);
-    if (hide_dark || center.w <= 0.05) {
+    // outside the clip volume, so the triangle has no area.
+    // `&` and `|`, not `&&` and `||`: naga turns the short-circuit operators into branches, and
+    // lavapipe (Mesa 22) recompiles a shader whose branch condition reads only uniforms, with
+    // their values inlined, every time the uniform buffer is written, that is every frame
+    // (≈ 5 ms of LLVM a frame on the project's machine).
+    let hide_dark = !lit & ((g.sprite.z < 0.5) | (g.flags.x > 0.5));
+    if (hide_dark | (center.w <= 0.05)) {
         out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);
         out.color = vec4<f32>(0.0);
         return out;
