@@ -1,14 +1,30 @@
-// Drone sprites: every drone in one instanced draw of one triangle (3 vertices) around a disc;
-// one triangle instead of a quad halves the triangle setup, which dominates on CPU drivers.
+// Drone sprites: every drone in one instanced draw, one triangle (3 vertices) per drone around a
+// disc; one triangle instead of a quad halves the triangle setup, which dominates on CPU drivers.
+//
+// Eight drones per instance (`DRONES_PER_INSTANCE` in frame.rs): CPU drivers run the vertex
+// pipeline once per instance, and with one drone per instance that overhead was a fifth of the
+// drones' cost on lavapipe. Each drone is 16 bytes, `vec4<u32>`: the position's three f32 bits
+// and the sRGB colour as RGBA8; alpha 0 marks an absent drone that pads the last instance.
 //
 // A lit drone is an LED: a hot core and a soft halo in HDR colour (the bloom pass spreads it
 // further). A dark drone is a small grey body, drawn faintly or not at all (g.sprite.z).
 // Output is premultiplied alpha: rgb is added light, alpha is how much of the sky behind the
-// body hides (the composite pass draws the sky under it), so glows add and bodies occlude.
+// body hides (the background is copied under the drones), so glows add and bodies occlude.
 
-struct DroneIn {
-    @location(0) position: vec3<f32>,
-    @location(1) color: vec4<f32>,
+struct DroneBatch {
+    @location(0) d0: vec4<u32>,
+    @location(1) d1: vec4<u32>,
+    @location(2) d2: vec4<u32>,
+    @location(3) d3: vec4<u32>,
+    @location(4) d4: vec4<u32>,
+    @location(5) d5: vec4<u32>,
+    @location(6) d6: vec4<u32>,
+    @location(7) d7: vec4<u32>,
+}
+
+fn drone_in(b: DroneBatch, i: u32) -> vec4<u32> {
+    var all = array<vec4<u32>, 8>(b.d0, b.d1, b.d2, b.d3, b.d4, b.d5, b.d6, b.d7);
+    return all[i];
 }
 
 struct DroneOut {
@@ -18,8 +34,12 @@ struct DroneOut {
 }
 
 @vertex
-fn vs_drone(@builtin(vertex_index) vi: u32, drone: DroneIn) -> DroneOut {
+fn vs_drone(@builtin(vertex_index) index: u32, batch: DroneBatch) -> DroneOut {
     var out: DroneOut;
+    let drone = drone_in(batch, index / 3u);
+    let position = bitcast<vec3<f32>>(drone.xyz);
+    let color = unpack4x8unorm(drone.w);
+    let vi = index % 3u;
     // An equilateral triangle whose inscribed circle is the unit disc (corners at 2 units).
     var corner = vec2<f32>(0.0, 2.0);
     if (vi == 1u) {
@@ -28,16 +48,16 @@ fn vs_drone(@builtin(vertex_index) vi: u32, drone: DroneIn) -> DroneOut {
         corner = vec2<f32>(1.7320508, -1.0);
     }
     out.uv = corner;
-    let lit = max(max(drone.color.r, drone.color.g), drone.color.b) > 0.0;
-    let center = g.view_proj * vec4<f32>(drone.position, 1.0);
-    // Hidden dark drones, dark drones in the trail pass and drones behind the eye: a point
-    // outside the clip volume, so the triangle has no area.
+    let lit = max(max(color.r, color.g), color.b) > 0.0;
+    let center = g.view_proj * vec4<f32>(position, 1.0);
+    // Hidden dark drones, dark drones in the trail pass, drones behind the eye and padding: a
+    // point outside the clip volume, so the triangle has no area.
     // `&` and `|`, not `&&` and `||`: naga turns the short-circuit operators into branches, and
     // lavapipe (Mesa 22) recompiles a shader whose branch condition reads only uniforms, with
     // their values inlined, every time the uniform buffer is written, that is every frame
     // (≈ 5 ms of LLVM a frame on the project's machine).
     let hide_dark = !lit & ((g.sprite.z < 0.5) | (g.flags.x > 0.5));
-    if (hide_dark | (center.w <= 0.05)) {
+    if (hide_dark | (center.w <= 0.05) | (color.a == 0.0)) {
         out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);
         out.color = vec4<f32>(0.0);
         return out;
@@ -53,7 +73,7 @@ fn vs_drone(@builtin(vertex_index) vi: u32, drone: DroneIn) -> DroneOut {
     out.clip = vec4<f32>(center.xy + offset * center.w, center.z, center.w);
     // sRGB → linear by a cubic fit (exact at 0 and 1; vertex work runs on one thread on CPU
     // drivers, so no pow here).
-    let c = drone.color.rgb;
+    let c = color.rgb;
     let linear = c * (c * (c * 0.305306 + 0.682171) + 0.012523);
     out.color = vec4<f32>(linear, select(0.0, 1.0, lit));
     return out;

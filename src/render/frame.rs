@@ -34,13 +34,25 @@ struct Globals {
     flags: [f32; 4],
 }
 
-/// One drone instance as the drone shader reads it: 16 bytes.
+/// One drone as the drone shader reads it: 16 bytes. The shader reads it as a `vec4<u32>`: the
+/// position's bits and the colour's four bytes; alpha 0 marks padding.
 #[repr(C)]
 #[derive(Copy, Clone, Debug, Pod, Zeroable)]
 struct GpuDrone {
     position: [f32; 3],
     color: [u8; 4],
 }
+
+/// Drones per instance of the one instanced draw (the eight `@location`s of `DroneBatch` in
+/// `shaders/drones.wgsl`). CPU drivers run the vertex pipeline once per instance; one drone per
+/// instance made that overhead a fifth of the drones' cost on lavapipe.
+const DRONES_PER_INSTANCE: usize = 8;
+
+/// A drone that is not there: pads the last instance.
+const ABSENT: GpuDrone = GpuDrone {
+    position: [0.0; 3],
+    color: [0; 4],
+};
 
 /// Which variant of a shader to build: constants prepended to the source, so the driver drops
 /// the dead side of each branch (CPU drivers execute both sides of a branch otherwise).
@@ -339,9 +351,12 @@ impl FrameRenderer {
             base,
         );
 
-        let drone_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Unorm8x4];
+        let drone_attrs = wgpu::vertex_attr_array![
+            0 => Uint32x4, 1 => Uint32x4, 2 => Uint32x4, 3 => Uint32x4,
+            4 => Uint32x4, 5 => Uint32x4, 6 => Uint32x4, 7 => Uint32x4,
+        ];
         let drone_buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: size_of::<GpuDrone>() as u64,
+            array_stride: (DRONES_PER_INSTANCE * size_of::<GpuDrone>()) as u64,
             step_mode: wgpu::VertexStepMode::Instance,
             attributes: &drone_attrs,
         })];
@@ -700,7 +715,10 @@ impl FrameRenderer {
                     color: [d.color.0[0], d.color.0[1], d.color.0[2], 255],
                 }),
         );
-        let drone_count = self.staging.len() as u32;
+        let padded = self.staging.len().next_multiple_of(DRONES_PER_INSTANCE);
+        self.staging.resize(padded, ABSENT);
+        let drone_instances = (padded / DRONES_PER_INSTANCE) as u32;
+        let drone_vertices = 3 * DRONES_PER_INSTANCE as u32;
         let drone_bytes: &[u8] = bytemuck::cast_slice(&self.staging);
         if drone_bytes.len() as u64 > self.drones.size() {
             self.drones = instance_buffer(
@@ -709,7 +727,7 @@ impl FrameRenderer {
                 (drone_bytes.len() as u64).next_power_of_two(),
             );
         }
-        if drone_count > 0 {
+        if drone_instances > 0 {
             queue.write_buffer(&self.drones, 0, drone_bytes);
         }
 
@@ -791,11 +809,11 @@ impl FrameRenderer {
         // 1. Drones into the HDR target.
         {
             let mut pass = begin(encoder, "drones", &t.hdr.view, None);
-            if drone_count > 0 {
+            if drone_instances > 0 {
                 pass.set_pipeline(&self.drone_pipeline);
                 pass.set_bind_group(0, &self.globals_bg, &[]);
                 pass.set_vertex_buffer(0, self.drones.slice(..));
-                pass.draw(0..3, 0..drone_count);
+                pass.draw(0..drone_vertices, 0..drone_instances);
             }
         }
         // 2. Trails: fade what is there, add the LEDs.
@@ -812,10 +830,10 @@ impl FrameRenderer {
                 pass.set_pipeline(&self.decay_pipeline);
                 pass.draw(0..3, 0..1);
             }
-            if drone_count > 0 {
+            if drone_instances > 0 {
                 pass.set_pipeline(&self.drone_pipeline);
                 pass.set_vertex_buffer(0, self.drones.slice(..));
-                pass.draw(0..3, 0..drone_count);
+                pass.draw(0..drone_vertices, 0..drone_instances);
             }
             self.trails_fresh = false;
         }
@@ -919,4 +937,8 @@ fn begin<'e>(
 }
 
 const _: () = assert!(size_of::<GpuDrone>() == 16);
+const _: () = assert!(
+    DRONES_PER_INSTANCE == 8,
+    "the shader's DroneBatch has eight drones"
+);
 const _: () = assert!(size_of::<GlyphInstance>() == 28);
