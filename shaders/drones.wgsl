@@ -82,23 +82,19 @@ fn vs_drone(@builtin(vertex_index) index: u32, batch: DroneBatch) -> DroneOut {
 @fragment
 fn fs_drone(in: DroneOut) -> @location(0) vec4<f32> {
     let d2 = dot(in.uv, in.uv);
-    let edge = max(1.0 - d2, 0.0);
-    if (in.color.a > 0.5) {
-        // LED: tight hot core plus a halo that fades to zero at the quad's edge.
-        let core = exp(-d2 * 24.0);
-        let halo = exp(-d2 * 6.0) * edge;
-        let intensity = g.flags.w;
-        // The hot centre whitens in proportion to the LED's own brightness.
-        let peak = max(max(in.color.r, in.color.g), in.color.b);
-        let light = (in.color.rgb * (core * 6.0 + halo * 0.9) + vec3<f32>(core * core * 1.2 * peak))
-            * intensity;
-        return vec4<f32>(light, 0.0);
-    }
+    // CPU drivers run both sides of a branch, so both looks are computed and one is selected.
+    // LED: tight hot core plus a halo that fades to zero at the triangle's inscribed circle;
+    // exp(-24 d²) is exp(-6 d²)⁴, one exp instead of two.
+    let halo = exp(-d2 * 6.0);
+    let core = (halo * halo) * (halo * halo);
+    // The hot centre whitens in proportion to the LED's own brightness.
+    let peak = max(max(in.color.r, in.color.g), in.color.b);
+    let glow = core * 6.0 + halo * max(1.0 - d2, 0.0) * 0.9;
+    let light = (in.color.rgb * glow + vec3<f32>(core * core * 1.2 * peak)) * g.flags.w;
     // Dark drone: an anti-aliased grey disc that hides what is behind it.
-    let r = sqrt(d2);
-    let body = 1.0 - smoothstep(0.45, 1.0, r);
+    let body = 1.0 - smoothstep(0.45, 1.0, sqrt(d2));
     let grey = vec3<f32>(0.035, 0.037, 0.045);
-    return vec4<f32>(grey * body, body * 0.9);
+    return select(vec4<f32>(grey * body, body * 0.9), vec4<f32>(light, 0.0), in.color.a > 0.5);
 }
 
 // Trail decay: multiplies the accumulation texture by the blend constant's factor
