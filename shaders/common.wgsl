@@ -21,6 +21,13 @@ struct Globals {
 
 @group(0) @binding(0) var<uniform> g: Globals;
 
+// The composite samples the bloom from an RGBA8 texture holding sqrt(bloom / BLOOM_RANGE):
+// llvmpipe filters 8-bit textures on a fast path (the 16-bit float sample was the costliest step
+// of the composite), the square root keeps the dark tail fine (a step of ≈ 0.001 near black,
+// under one output count), and the blurred bloom exceeds 4 only under cores that are white
+// after tone mapping anyway.
+const BLOOM_RANGE: f32 = 4.0;
+
 struct FullscreenOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) uv: vec2<f32>,

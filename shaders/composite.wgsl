@@ -16,7 +16,8 @@ fn fs_composite(in: FullscreenOut) -> @location(0) vec4<f32> {
     // BLOOM, TRAILS and SRGB_BY_HAND are constants the renderer prepends (one pipeline per
     // combination): CPU drivers run both sides of a branch, constants remove the dead side.
     if (BLOOM) {
-        c += textureSampleLevel(bloom, samp, in.uv, 0.0).rgb * g.post.y;
+        let e = textureSampleLevel(bloom, samp, in.uv, 0.0).rgb;
+        c += e * e * (BLOOM_RANGE * g.post.y);
     }
     if (TRAILS) {
         c += textureSampleLevel(trail, samp, in.uv, 0.0).rgb * g.post.w;

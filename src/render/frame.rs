@@ -8,18 +8,19 @@
 //!    glow adds, dark bodies cover the sky);
 //! 2. trails (optional) → a half-resolution accumulation texture: fade by
 //!    `exp(-dt / trail_seconds)`, then the LEDs again, glow only;
-//! 3. bloom (optional): bright pass HDR → quarter resolution, blur (H, V), down to an eighth,
-//!    blur (H, V), merge both levels into one quarter-resolution texture;
+//! 3. bloom (optional, `bloom.rs`): bright pass HDR → quarter resolution, blur there and at an
+//!    eighth, both levels merged into one quarter-resolution RGBA8 texture, in five passes;
 //! 4. composite → output: HDR plus bloom and trails, exposure, ACES tone mapping, sRGB;
 //! 5. overlay (when there is text): glyph quads over the output.
 
+use super::bloom::{self, BloomLayouts, BloomPipelines, BloomTargets};
 use super::font::{self, GlyphInstance};
 use super::gpu::Gpu;
 use super::{RenderError, RenderOptions, Scene};
 use bytemuck::{Pod, Zeroable};
 
 /// Format of the HDR scene, trail and bloom targets.
-const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub(super) const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// The uniform block `Globals` of `shaders/common.wgsl`.
 #[repr(C)]
@@ -83,11 +84,11 @@ fn shader(device: &wgpu::Device, label: &str, body: &str, v: Variant) -> wgpu::S
 }
 
 /// One intermediate render target.
-struct Target {
-    texture: wgpu::Texture,
-    view: wgpu::TextureView,
+pub(super) struct Target {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
     /// Bind group (group 1) to sample it as a bloom source.
-    source: wgpu::BindGroup,
+    pub source: wgpu::BindGroup,
 }
 
 /// All size-dependent targets.
@@ -97,8 +98,7 @@ struct Targets {
     background: Target,
     hdr: Target,
     trail: Target,
-    quarter: [Target; 2],
-    eighth: [Target; 2],
+    bloom: BloomTargets,
     composite: wgpu::BindGroup,
 }
 
@@ -115,11 +115,7 @@ pub(crate) struct FrameRenderer {
     trail_globals_bg: wgpu::BindGroup,
     drone_pipeline: wgpu::RenderPipeline,
     decay_pipeline: wgpu::RenderPipeline,
-    bright_pipeline: wgpu::RenderPipeline,
-    down_pipeline: wgpu::RenderPipeline,
-    blur_h_pipeline: wgpu::RenderPipeline,
-    blur_v_pipeline: wgpu::RenderPipeline,
-    merge_pipeline: wgpu::RenderPipeline,
+    bloom: BloomPipelines,
     background_pipeline: wgpu::RenderPipeline,
     /// Composite pipelines by [`Variant::index`], built when first needed.
     composite_pipelines: [Option<wgpu::RenderPipeline>; 4],
@@ -188,19 +184,20 @@ const FADE: wgpu::BlendState = wgpu::BlendState {
     },
 };
 
-struct PipelineSpec<'a> {
-    label: &'a str,
-    layout: &'a wgpu::PipelineLayout,
-    module: &'a wgpu::ShaderModule,
-    vs: &'a str,
-    fs: &'a str,
-    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
-    topology: wgpu::PrimitiveTopology,
-    format: wgpu::TextureFormat,
-    blend: Option<wgpu::BlendState>,
+/// What a render pipeline with one colour target is made of.
+pub(super) struct PipelineSpec<'a> {
+    pub label: &'a str,
+    pub layout: &'a wgpu::PipelineLayout,
+    pub module: &'a wgpu::ShaderModule,
+    pub vs: &'a str,
+    pub fs: &'a str,
+    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    pub topology: wgpu::PrimitiveTopology,
+    pub format: wgpu::TextureFormat,
+    pub blend: Option<wgpu::BlendState>,
 }
 
-fn pipeline(device: &wgpu::Device, spec: PipelineSpec<'_>) -> wgpu::RenderPipeline {
+pub(super) fn pipeline(device: &wgpu::Device, spec: PipelineSpec<'_>) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(spec.label),
         layout: Some(spec.layout),
@@ -418,45 +415,13 @@ impl FrameRenderer {
             HDR_FORMAT,
             Some(FADE),
         );
-        let bright_pipeline = fullscreen(
-            "bloom bright",
-            &source_pl,
-            &bloom_sm,
-            "fs_bright",
-            HDR_FORMAT,
-            None,
-        );
-        let down_pipeline = fullscreen(
-            "bloom down",
-            &source_pl,
-            &bloom_sm,
-            "fs_down",
-            HDR_FORMAT,
-            None,
-        );
-        let blur_h_pipeline = fullscreen(
-            "bloom blur h",
-            &source_pl,
-            &bloom_sm,
-            "fs_blur_h",
-            HDR_FORMAT,
-            None,
-        );
-        let blur_v_pipeline = fullscreen(
-            "bloom blur v",
-            &source_pl,
-            &bloom_sm,
-            "fs_blur_v",
-            HDR_FORMAT,
-            None,
-        );
-        let merge_pipeline = fullscreen(
-            "bloom merge",
-            &merge_pl,
-            &bloom_sm,
-            "fs_merge",
-            HDR_FORMAT,
-            None,
+        let bloom = BloomPipelines::new(
+            device,
+            &BloomLayouts {
+                source: &source_pl,
+                merge: &merge_pl,
+                module: &bloom_sm,
+            },
         );
         let background_pipeline = fullscreen(
             "background",
@@ -487,11 +452,7 @@ impl FrameRenderer {
             trail_globals_bg,
             drone_pipeline,
             decay_pipeline,
-            bright_pipeline,
-            down_pipeline,
-            blur_h_pipeline,
-            blur_v_pipeline,
-            merge_pipeline,
+            bloom,
             background_pipeline,
             composite_pipelines: [None, None, None, None],
             composite_layout_pl: composite_pl,
@@ -515,7 +476,7 @@ impl FrameRenderer {
         width: u32,
         height: u32,
     ) -> Targets {
-        let target = |label: &str, div: u32, extra: wgpu::TextureUsages| {
+        let target = |label: &str, div: u32, format, extra: wgpu::TextureUsages| {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size: wgpu::Extent3d {
@@ -526,7 +487,7 @@ impl FrameRenderer {
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: HDR_FORMAT,
+                format,
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::TEXTURE_BINDING
                     | extra,
@@ -554,18 +515,11 @@ impl FrameRenderer {
             }
         };
         let none = wgpu::TextureUsages::empty();
-        let background = target("background", 1, wgpu::TextureUsages::COPY_SRC);
-        let hdr = target("hdr", 1, wgpu::TextureUsages::COPY_DST);
-        let trail = target("trail", 2, none);
-        let quarter = [
-            target("bloom quarter a", 4, none),
-            target("bloom quarter b", 4, none),
-        ];
-        let eighth = [
-            target("bloom eighth a", 8, none),
-            target("bloom eighth b", 8, none),
-        ];
-        let views = [&hdr.view, &quarter[1].view, &trail.view];
+        let background = target("background", 1, HDR_FORMAT, wgpu::TextureUsages::COPY_SRC);
+        let hdr = target("hdr", 1, HDR_FORMAT, wgpu::TextureUsages::COPY_DST);
+        let trail = target("trail", 2, HDR_FORMAT, none);
+        let bloom = BloomTargets::new(|label, div, format| target(label, div, format, none));
+        let views = [&hdr.view, &bloom.out.view, &trail.view];
         let mut entries: Vec<wgpu::BindGroupEntry> = views
             .iter()
             .enumerate()
@@ -589,8 +543,7 @@ impl FrameRenderer {
             background,
             hdr,
             trail,
-            quarter,
-            eighth,
+            bloom,
             composite,
         }
     }
@@ -839,61 +792,12 @@ impl FrameRenderer {
         }
         // 3. Bloom at a quarter and an eighth of the resolution.
         if self.options.bloom {
-            let steps: [(&str, &wgpu::RenderPipeline, &Target, &Target); 6] = [
-                ("bloom bright", &self.bright_pipeline, &t.hdr, &t.quarter[0]),
-                (
-                    "bloom blur h",
-                    &self.blur_h_pipeline,
-                    &t.quarter[0],
-                    &t.quarter[1],
-                ),
-                (
-                    "bloom blur v",
-                    &self.blur_v_pipeline,
-                    &t.quarter[1],
-                    &t.quarter[0],
-                ),
-                (
-                    "bloom down",
-                    &self.down_pipeline,
-                    &t.quarter[0],
-                    &t.eighth[0],
-                ),
-                (
-                    "bloom blur h",
-                    &self.blur_h_pipeline,
-                    &t.eighth[0],
-                    &t.eighth[1],
-                ),
-                (
-                    "bloom blur v",
-                    &self.blur_v_pipeline,
-                    &t.eighth[1],
-                    &t.eighth[0],
-                ),
-            ];
-            for (label, pipeline, src, dst) in steps {
-                let mut pass = begin(encoder, label, &dst.view, Some(wgpu::Color::BLACK));
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &self.globals_bg, &[]);
-                pass.set_bind_group(1, &src.source, &[]);
-                pass.draw(0..3, 0..1);
-            }
-            let mut pass = begin(
-                encoder,
-                "bloom merge",
-                &t.quarter[1].view,
-                Some(wgpu::Color::BLACK),
-            );
-            pass.set_pipeline(&self.merge_pipeline);
-            pass.set_bind_group(0, &self.globals_bg, &[]);
-            pass.set_bind_group(1, &t.eighth[0].source, &[]);
-            pass.set_bind_group(2, &t.quarter[0].source, &[]);
-            pass.draw(0..3, 0..1);
+            bloom::encode(encoder, &self.bloom, &t.bloom, &self.globals_bg, &t.hdr);
         }
         // 4. Composite and tone map; 5. overlay.
         {
-            let mut pass = begin(encoder, "composite", output, Some(wgpu::Color::BLACK));
+            // The composite covers every pixel: nothing to clear.
+            let mut pass = begin(encoder, "composite", output, None);
             pass.set_pipeline(composite);
             pass.set_bind_group(0, &self.globals_bg, &[]);
             pass.set_bind_group(1, &t.composite, &[]);
@@ -909,7 +813,7 @@ impl FrameRenderer {
 }
 
 /// A render pass on one colour target, cleared to `clear` or loading what is there.
-fn begin<'e>(
+pub(super) fn begin<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     label: &str,
     view: &wgpu::TextureView,

@@ -16,6 +16,7 @@
 //! Software rendering works: Vulkan through Mesa lavapipe is tried first when `WGPU_BACKEND` is
 //! unset, then GL through llvmpipe. See `docs/rendering.md`.
 
+mod bloom;
 mod camera;
 pub mod demo;
 mod error;
