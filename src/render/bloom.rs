@@ -13,6 +13,7 @@
 //! instructions; the look stayed within a few counts (the wide glow is as round and as large).
 
 use super::frame::{HDR_FORMAT, PipelineSpec, Target, begin, pipeline};
+use super::region::PixelRect;
 
 /// Format of the merged bloom the composite samples.
 const OUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -66,6 +67,8 @@ impl BloomPipelines {
 
 /// The bloom's size-dependent targets.
 pub(super) struct BloomTargets {
+    /// Full-resolution width and height.
+    size: (u32, u32),
     /// Quarter resolution: the bright pass.
     bright: Target,
     /// Quarter: the bright pass blurred horizontally.
@@ -81,9 +84,11 @@ pub(super) struct BloomTargets {
 impl BloomTargets {
     /// Targets for a `width`×`height` image; `target(label, divisor, format)` makes one.
     pub(super) fn new(
+        (width, height): (u32, u32),
         mut target: impl FnMut(&str, u32, wgpu::TextureFormat) -> Target,
     ) -> BloomTargets {
         BloomTargets {
+            size: (width, height),
             bright: target("bloom bright", 4, HDR_FORMAT),
             near_h: target("bloom near h", 4, HDR_FORMAT),
             wide_h: target("bloom wide h", 8, HDR_FORMAT),
@@ -93,32 +98,57 @@ impl BloomTargets {
     }
 }
 
-/// Encodes the five passes, from the HDR scene `hdr` into `t.out`.
+/// Encodes the five passes, from the HDR scene `hdr` into `t.out`, over the whole image or
+/// only over `part` of it (in full-resolution pixels; see `region.rs`).
 pub(super) fn encode(
     encoder: &mut wgpu::CommandEncoder,
     p: &BloomPipelines,
     t: &BloomTargets,
     globals: &wgpu::BindGroup,
     hdr: &Target,
+    part: Option<PixelRect>,
 ) {
     let steps = [
-        ("bloom bright", &p.bright, hdr, &t.bright),
-        ("bloom near h", &p.near_h, &t.bright, &t.near_h),
-        ("bloom wide h", &p.wide_h, &t.near_h, &t.wide_h),
-        ("bloom wide v", &p.wide_v, &t.wide_h, &t.wide),
+        ("bloom bright", &p.bright, hdr, &t.bright, 4),
+        ("bloom near h", &p.near_h, &t.bright, &t.near_h, 4),
+        ("bloom wide h", &p.wide_h, &t.near_h, &t.wide_h, 8),
+        ("bloom wide v", &p.wide_v, &t.wide_h, &t.wide, 8),
     ];
-    // Every pass draws a full-screen triangle over its whole target: nothing to clear.
-    for (label, pipeline, src, dst) in steps {
-        let mut pass = begin(encoder, label, &dst.view, None);
+    for (label, pipeline, src, dst, div) in steps {
+        let mut pass = t.begin(encoder, label, dst, div, part);
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, globals, &[]);
         pass.set_bind_group(1, &src.source, &[]);
         pass.draw(0..3, 0..1);
     }
-    let mut pass = begin(encoder, "bloom merge", &t.out.view, None);
+    let mut pass = t.begin(encoder, "bloom merge", &t.out, 4, part);
     pass.set_pipeline(&p.merge);
     pass.set_bind_group(0, globals, &[]);
     pass.set_bind_group(1, &t.near_h.source, &[]);
     pass.set_bind_group(2, &t.wide.source, &[]);
     pass.draw(0..3, 0..1);
+}
+
+impl BloomTargets {
+    /// A pass drawing into `dst` (1/`div` of the resolution). Over the whole image a
+    /// full-screen triangle covers every texel: nothing to clear. Over a part, the pass draws
+    /// only there and clears the rest to black, which is what the blurs and the composite read
+    /// beside the part (no bloom reaches past it).
+    fn begin<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        label: &str,
+        dst: &Target,
+        div: u32,
+        part: Option<PixelRect>,
+    ) -> wgpu::RenderPass<'e> {
+        let Some(r) = part else {
+            return begin(encoder, label, &dst.view, None);
+        };
+        let mut pass = begin(encoder, label, &dst.view, Some(wgpu::Color::BLACK));
+        let (w, h) = self.size;
+        r.scaled_out(div, w.div_ceil(div).max(1), h.div_ceil(div).max(1))
+            .scissor(&mut pass);
+        pass
+    }
 }

@@ -2,22 +2,29 @@
 //! intermediate targets and the passes of one frame.
 //!
 //! Passes, in order:
-//! 0. background (only when the camera or size changed) → a cached HDR texture: procedural sky,
-//!    stars, ground and horizon; each frame copies it into the HDR target (a memcpy);
+//! 0. background (only when the camera, size or exposure changed) → a cached HDR texture:
+//!    procedural sky, stars, ground and horizon, and a tone-mapped copy in the output format;
+//!    each frame copies the HDR one into the HDR target (a memcpy) where drones can light;
 //! 1. drones → HDR (Rgba16Float, full resolution): one instanced draw, premultiplied alpha (LED
 //!    glow adds, dark bodies cover the sky);
 //! 2. trails (optional) → a half-resolution accumulation texture: fade by
 //!    `exp(-dt / trail_seconds)`, then the LEDs again, glow only;
 //! 3. bloom (optional, `bloom.rs`): bright pass HDR → quarter resolution, blur there and at an
 //!    eighth, both levels merged into one quarter-resolution RGBA8 texture, in five passes;
-//! 4. composite → output: HDR plus bloom and trails, exposure, ACES tone mapping, sRGB;
+//! 4. composite → output: HDR plus bloom and trails, exposure, ACES tone mapping, sRGB; where no
+//!    drone can light (`region.rs`) the tone-mapped background instead;
 //! 5. overlay (when there is text): glyph quads over the output.
+//!
+//! The per-pixel passes (the copy, the bloom, the composite) run only on the part of the frame
+//! that drones can change, `region::lit`: on CPU drivers they cost per pixel drawn.
 
 use super::bloom::{self, BloomLayouts, BloomPipelines, BloomTargets};
 use super::font::{self, GlyphInstance};
 use super::gpu::Gpu;
+use super::region::{self, BLOOM_REACH_PX, Lit, PixelRect};
 use super::{RenderError, RenderOptions, Scene};
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
 
 /// Format of the HDR scene, trail and bloom targets.
 pub(super) const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -96,10 +103,33 @@ struct Targets {
     width: u32,
     height: u32,
     background: Target,
+    /// The background tone-mapped, in the output format: what pixels no drone lights show.
+    background_ldr: Target,
     hdr: Target,
     trail: Target,
     bloom: BloomTargets,
     composite: wgpu::BindGroup,
+    /// The composite's bindings with the background in place of the HDR scene, to make
+    /// `background_ldr`.
+    composite_background: wgpu::BindGroup,
+}
+
+/// What the size-dependent targets are made with.
+struct TargetCtx<'a> {
+    device: &'a wgpu::Device,
+    source_layout: &'a wgpu::BindGroupLayout,
+    composite_layout: &'a wgpu::BindGroupLayout,
+    sampler: &'a wgpu::Sampler,
+    output_format: wgpu::TextureFormat,
+}
+
+/// What one frame's upload left to draw.
+struct Uploaded {
+    /// Instances of the drone draw.
+    drone_instances: u32,
+    /// World bounds of the drones the main pass draws (dark ones only when shown).
+    bounds: Option<(Vec3, Vec3)>,
+    glyphs: u32,
 }
 
 /// Pipelines and buffers that do not depend on the image size.
@@ -117,6 +147,8 @@ pub(crate) struct FrameRenderer {
     decay_pipeline: wgpu::RenderPipeline,
     bloom: BloomPipelines,
     background_pipeline: wgpu::RenderPipeline,
+    /// Copies the tone-mapped background where no drone lights (`shaders/fill.wgsl`).
+    fill_pipeline: wgpu::RenderPipeline,
     /// Composite pipelines by [`Variant::index`], built when first needed.
     composite_pipelines: [Option<wgpu::RenderPipeline>; 4],
     composite_layout_pl: wgpu::PipelineLayout,
@@ -128,8 +160,8 @@ pub(crate) struct FrameRenderer {
     glyph_staging: Vec<GlyphInstance>,
     /// Seconds between frames, for the trails' fade.
     frame_interval: f64,
-    /// The camera matrix the background texture was drawn for.
-    background_for: Option<[f32; 16]>,
+    /// The camera matrix and exposure (bits) the background textures were drawn for.
+    background_for: Option<([f32; 16], u32)>,
     /// The trail texture holds nothing yet (first frame, resize, or trails just turned on).
     trails_fresh: bool,
 }
@@ -431,12 +463,23 @@ impl FrameRenderer {
             HDR_FORMAT,
             None,
         );
+        let fill_sm = shader(
+            device,
+            "fill",
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/fill.wgsl")),
+            base,
+        );
+        let fill_pipeline =
+            fullscreen("fill", &source_pl, &fill_sm, "fs_fill", output_format, None);
 
         let targets = Self::make_targets(
-            device,
-            &source_layout,
-            &composite_layout,
-            &sampler,
+            &TargetCtx {
+                device,
+                source_layout: &source_layout,
+                composite_layout: &composite_layout,
+                sampler: &sampler,
+                output_format,
+            },
             width,
             height,
         );
@@ -454,6 +497,7 @@ impl FrameRenderer {
             decay_pipeline,
             bloom,
             background_pipeline,
+            fill_pipeline,
             composite_pipelines: [None, None, None, None],
             composite_layout_pl: composite_pl,
             overlay_pipeline,
@@ -468,14 +512,14 @@ impl FrameRenderer {
         }
     }
 
-    fn make_targets(
-        device: &wgpu::Device,
-        source_layout: &wgpu::BindGroupLayout,
-        composite_layout: &wgpu::BindGroupLayout,
-        sampler: &wgpu::Sampler,
-        width: u32,
-        height: u32,
-    ) -> Targets {
+    fn make_targets(ctx: &TargetCtx<'_>, width: u32, height: u32) -> Targets {
+        let TargetCtx {
+            device,
+            source_layout,
+            composite_layout,
+            sampler,
+            output_format,
+        } = *ctx;
         let target = |label: &str, div: u32, format, extra: wgpu::TextureUsages| {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -516,35 +560,44 @@ impl FrameRenderer {
         };
         let none = wgpu::TextureUsages::empty();
         let background = target("background", 1, HDR_FORMAT, wgpu::TextureUsages::COPY_SRC);
+        let background_ldr = target("background ldr", 1, output_format, none);
         let hdr = target("hdr", 1, HDR_FORMAT, wgpu::TextureUsages::COPY_DST);
         let trail = target("trail", 2, HDR_FORMAT, none);
-        let bloom = BloomTargets::new(|label, div, format| target(label, div, format, none));
-        let views = [&hdr.view, &bloom.out.view, &trail.view];
-        let mut entries: Vec<wgpu::BindGroupEntry> = views
-            .iter()
-            .enumerate()
-            .map(|(i, v)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: wgpu::BindingResource::TextureView(v),
+        let bloom = BloomTargets::new((width, height), |label, div, format| {
+            target(label, div, format, none)
+        });
+        let composite_group = |label, scene: &wgpu::TextureView| {
+            let views = [scene, &bloom.out.view, &trail.view];
+            let mut entries: Vec<wgpu::BindGroupEntry> = views
+                .iter()
+                .enumerate()
+                .map(|(i, v)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: wgpu::BindingResource::TextureView(v),
+                })
+                .collect();
+            entries.push(wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            });
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: composite_layout,
+                entries: &entries,
             })
-            .collect();
-        entries.push(wgpu::BindGroupEntry {
-            binding: 3,
-            resource: wgpu::BindingResource::Sampler(sampler),
-        });
-        let composite = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("composite"),
-            layout: composite_layout,
-            entries: &entries,
-        });
+        };
+        let composite = composite_group("composite", &hdr.view);
+        let composite_background = composite_group("composite background", &background.view);
         Targets {
             width,
             height,
             background,
+            background_ldr,
             hdr,
             trail,
             bloom,
             composite,
+            composite_background,
         }
     }
 
@@ -577,10 +630,13 @@ impl FrameRenderer {
     pub(crate) fn resize(&mut self, device: &wgpu::Device, width: u32, height: u32) {
         if (width, height) != (self.targets.width, self.targets.height) {
             self.targets = Self::make_targets(
-                device,
-                &self.source_layout,
-                &self.composite_layout,
-                &self.sampler,
+                &TargetCtx {
+                    device,
+                    source_layout: &self.source_layout,
+                    composite_layout: &self.composite_layout,
+                    sampler: &self.sampler,
+                    output_format: self.output_format,
+                },
                 width,
                 height,
             );
@@ -638,15 +694,68 @@ impl FrameRenderer {
         scene: &Scene<'_>,
     ) -> Result<(), RenderError> {
         scene.camera.validate()?;
+        let device = &gpu.device;
+        let up = self.upload(gpu, scene);
+        let variant = Variant {
+            bloom: self.options.bloom,
+            trails: self.options.trails,
+            srgb_by_hand: !self.output_format.is_srgb(),
+        };
+        self.build_composite(device, variant);
+        self.encode_background(device, encoder, scene);
+        let lit = self.lit(scene, up.bounds);
+        self.copy_background(encoder, lit);
+        let t = &self.targets;
+        // 1. Drones into the HDR target.
+        {
+            let mut pass = begin(encoder, "drones", &t.hdr.view, None);
+            if up.drone_instances > 0 {
+                pass.set_pipeline(&self.drone_pipeline);
+                pass.set_bind_group(0, &self.globals_bg, &[]);
+                pass.set_vertex_buffer(0, self.drones.slice(..));
+                pass.draw(0..drone_vertices(), 0..up.drone_instances);
+            }
+        }
+        // 2. Trails: fade what is there, add the LEDs.
+        if self.options.trails {
+            self.encode_trails(encoder, up.drone_instances);
+        }
+        let t = &self.targets;
+        // 3. Bloom at a quarter and an eighth of the resolution, where drones light.
+        if self.options.bloom && lit != Lit::Nothing {
+            let part = match lit {
+                Lit::Part(r) => Some(r),
+                _ => None,
+            };
+            bloom::encode(
+                encoder,
+                &self.bloom,
+                &t.bloom,
+                &self.globals_bg,
+                &t.hdr,
+                part,
+            );
+        }
+        // 4. Composite and tone map; 5. overlay.
+        let mut pass = begin(encoder, "composite", output, None);
+        pass.set_bind_group(0, &self.globals_bg, &[]);
+        self.draw_composite(&mut pass, variant, lit);
+        if up.glyphs > 0 {
+            PixelRect::whole(t.width, t.height).scissor(&mut pass);
+            pass.set_pipeline(&self.overlay_pipeline);
+            pass.set_vertex_buffer(0, self.glyphs.slice(..));
+            pass.draw(0..4, 0..up.glyphs);
+        }
+        Ok(())
+    }
+
+    /// Writes the frame's uniforms, drone instances and glyphs.
+    fn upload(&mut self, gpu: &Gpu, scene: &Scene<'_>) -> Uploaded {
         let (width, height) = (self.targets.width, self.targets.height);
         let (queue, device) = (&gpu.queue, &gpu.device);
-        queue.write_buffer(
-            &self.globals,
-            0,
-            bytemuck::bytes_of(&self.globals(scene, width, height, false)),
-        );
-        let trails = self.options.trails;
-        if trails {
+        let globals = self.globals(scene, width, height, false);
+        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        if self.options.trails {
             let t = self.globals(
                 scene,
                 width.div_ceil(2).max(1),
@@ -655,23 +764,7 @@ impl FrameRenderer {
             );
             queue.write_buffer(&self.trail_globals, 0, bytemuck::bytes_of(&t));
         }
-
-        // The only per-drone CPU work: pack 16 bytes and upload them in one write.
-        self.staging.clear();
-        self.staging.extend(
-            scene
-                .drones
-                .iter()
-                .filter(|d| d.position.is_finite())
-                .map(|d| GpuDrone {
-                    position: d.position.to_array(),
-                    color: [d.color.0[0], d.color.0[1], d.color.0[2], 255],
-                }),
-        );
-        let padded = self.staging.len().next_multiple_of(DRONES_PER_INSTANCE);
-        self.staging.resize(padded, ABSENT);
-        let drone_instances = (padded / DRONES_PER_INSTANCE) as u32;
-        let drone_vertices = 3 * DRONES_PER_INSTANCE as u32;
+        let bounds = self.pack_drones(scene);
         let drone_bytes: &[u8] = bytemuck::cast_slice(&self.staging);
         if drone_bytes.len() as u64 > self.drones.size() {
             self.drones = instance_buffer(
@@ -680,12 +773,10 @@ impl FrameRenderer {
                 (drone_bytes.len() as u64).next_power_of_two(),
             );
         }
-        if drone_instances > 0 {
+        if !drone_bytes.is_empty() {
             queue.write_buffer(&self.drones, 0, drone_bytes);
         }
-
         font::layout(scene.overlay, width, height, &mut self.glyph_staging);
-        let glyph_count = self.glyph_staging.len() as u32;
         let glyph_bytes: &[u8] = bytemuck::cast_slice(&self.glyph_staging);
         if glyph_bytes.len() as u64 > self.glyphs.size() {
             self.glyphs = instance_buffer(
@@ -694,122 +785,210 @@ impl FrameRenderer {
                 (glyph_bytes.len() as u64).next_power_of_two(),
             );
         }
-        if glyph_count > 0 {
+        if !glyph_bytes.is_empty() {
             queue.write_buffer(&self.glyphs, 0, glyph_bytes);
         }
-
-        let variant = Variant {
-            bloom: self.options.bloom,
-            trails,
-            srgb_by_hand: !self.output_format.is_srgb(),
-        };
-        if self.composite_pipelines[variant.index()].is_none() {
-            let module = shader(
-                device,
-                "composite",
-                include_str!(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/shaders/composite.wgsl"
-                )),
-                variant,
-            );
-            self.composite_pipelines[variant.index()] = Some(pipeline(
-                device,
-                PipelineSpec {
-                    label: "composite",
-                    layout: &self.composite_layout_pl,
-                    module: &module,
-                    vs: "vs_fullscreen",
-                    fs: "fs_composite",
-                    buffers: &[],
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    format: self.output_format,
-                    blend: None,
-                },
-            ));
+        Uploaded {
+            drone_instances: (self.staging.len() / DRONES_PER_INSTANCE) as u32,
+            bounds,
+            glyphs: self.glyph_staging.len() as u32,
         }
-        let t = &self.targets;
-        let Some(composite) = &self.composite_pipelines[variant.index()] else {
-            unreachable!("built above")
+    }
+
+    /// Packs the drones into `staging`, padded to whole instances: the only per-drone CPU
+    /// work, 16 bytes each and their bounds. Returns the bounds of those the main pass draws.
+    fn pack_drones(&mut self, scene: &Scene<'_>) -> Option<(Vec3, Vec3)> {
+        let show_dark = self.options.show_dark;
+        let mut bounds: Option<(Vec3, Vec3)> = None;
+        self.staging.clear();
+        for d in scene.drones.iter().filter(|d| d.position.is_finite()) {
+            self.staging.push(GpuDrone {
+                position: d.position.to_array(),
+                color: [d.color.0[0], d.color.0[1], d.color.0[2], 255],
+            });
+            if show_dark || !d.color.is_dark() {
+                let p = d.position;
+                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+            }
+        }
+        let padded = self.staging.len().next_multiple_of(DRONES_PER_INSTANCE);
+        self.staging.resize(padded, ABSENT);
+        bounds
+    }
+
+    /// Where the drones within `bounds` can change this frame: their projection widened by
+    /// the largest sprite radius and, with bloom, by the bloom's reach. Trails can be
+    /// anywhere, so with trails on it is the whole frame.
+    fn lit(&self, scene: &Scene<'_>, bounds: Option<(Vec3, Vec3)>) -> Lit {
+        let (width, height) = (self.targets.width, self.targets.height);
+        if self.options.trails {
+            return Lit::Whole;
+        }
+        let aspect = width as f32 / height as f32;
+        let focal_px = (scene.camera.fov_y_for(aspect) * 0.5).tan().recip() * height as f32 * 0.5;
+        let o = &self.options;
+        let reach = if o.bloom { BLOOM_REACH_PX } else { 0.0 };
+        // The sprite's radius as the drone shader sizes it, and a pixel for rasterisation.
+        let pad = |w: f32| {
+            (o.sprite_radius.max(0.0) * focal_px / w).max(o.min_sprite_px.max(0.0)) + 1.0 + reach
         };
-        // 0. The background, when the view changed; copied under the drones.
+        region::lit(bounds, scene.camera.view_proj(aspect), (width, height), pad)
+    }
+
+    /// Builds the composite pipeline for `variant` if it is not there yet.
+    fn build_composite(&mut self, device: &wgpu::Device, variant: Variant) {
+        if self.composite_pipelines[variant.index()].is_some() {
+            return;
+        }
+        let module = shader(
+            device,
+            "composite",
+            include_str!(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/shaders/composite.wgsl"
+            )),
+            variant,
+        );
+        self.composite_pipelines[variant.index()] = Some(pipeline(
+            device,
+            PipelineSpec {
+                label: "composite",
+                layout: &self.composite_layout_pl,
+                module: &module,
+                vs: "vs_fullscreen",
+                fs: "fs_composite",
+                buffers: &[],
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                format: self.output_format,
+                blend: None,
+            },
+        ));
+    }
+
+    fn composite(&self, variant: Variant) -> &wgpu::RenderPipeline {
+        match &self.composite_pipelines[variant.index()] {
+            Some(p) => p,
+            None => unreachable!("build_composite runs first"),
+        }
+    }
+
+    /// Pass 0: the background, HDR and tone-mapped, when the view or the exposure changed.
+    fn encode_background(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene<'_>,
+    ) {
+        let (width, height) = (self.targets.width, self.targets.height);
         let view_key = scene
             .camera
             .view_proj(width as f32 / height as f32)
             .to_cols_array();
-        if self.background_for != Some(view_key) {
-            let mut pass = begin(
-                encoder,
-                "background",
-                &t.background.view,
-                Some(wgpu::Color::BLACK),
-            );
-            pass.set_pipeline(&self.background_pipeline);
-            pass.set_bind_group(0, &self.globals_bg, &[]);
-            pass.draw(0..3, 0..1);
-            drop(pass);
-            self.background_for = Some(view_key);
+        let key = (view_key, self.options.exposure.to_bits());
+        if self.background_for == Some(key) {
+            return;
         }
+        // The tone-mapped copy is the composite of the background alone.
+        let plain = Variant {
+            srgb_by_hand: !self.output_format.is_srgb(),
+            ..Variant::default()
+        };
+        self.build_composite(device, plain);
+        let t = &self.targets;
+        let clear = Some(wgpu::Color::BLACK);
+        let mut pass = begin(encoder, "background", &t.background.view, clear);
+        pass.set_pipeline(&self.background_pipeline);
+        pass.set_bind_group(0, &self.globals_bg, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        let mut pass = begin(encoder, "background ldr", &t.background_ldr.view, clear);
+        pass.set_pipeline(self.composite(plain));
+        pass.set_bind_group(0, &self.globals_bg, &[]);
+        pass.set_bind_group(1, &t.composite_background, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        self.background_for = Some(key);
+    }
+
+    /// The HDR background under the drones, where they can light (the rest of the HDR target
+    /// is never read).
+    fn copy_background(&self, encoder: &mut wgpu::CommandEncoder, lit: Lit) {
+        let t = &self.targets;
+        let r = match lit {
+            Lit::Nothing => return,
+            Lit::Part(r) => r,
+            Lit::Whole => PixelRect::whole(t.width, t.height),
+        };
+        let at = |texture| wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d {
+                x: r.x,
+                y: r.y,
+                z: 0,
+            },
+            aspect: wgpu::TextureAspect::All,
+        };
         encoder.copy_texture_to_texture(
-            t.background.texture.as_image_copy(),
-            t.hdr.texture.as_image_copy(),
+            at(&t.background.texture),
+            at(&t.hdr.texture),
             wgpu::Extent3d {
-                width,
-                height,
+                width: r.width,
+                height: r.height,
                 depth_or_array_layers: 1,
             },
         );
-        // 1. Drones into the HDR target.
-        {
-            let mut pass = begin(encoder, "drones", &t.hdr.view, None);
-            if drone_instances > 0 {
-                pass.set_pipeline(&self.drone_pipeline);
-                pass.set_bind_group(0, &self.globals_bg, &[]);
-                pass.set_vertex_buffer(0, self.drones.slice(..));
-                pass.draw(0..drone_vertices, 0..drone_instances);
-            }
+    }
+
+    /// Pass 2, trails: fade what is there, add the LEDs.
+    fn encode_trails(&mut self, encoder: &mut wgpu::CommandEncoder, drone_instances: u32) {
+        let fresh = self.trails_fresh;
+        let t = &self.targets;
+        let clear = fresh.then_some(wgpu::Color::TRANSPARENT);
+        let mut pass = begin(encoder, "trails", &t.trail.view, clear);
+        pass.set_bind_group(0, &self.trail_globals_bg, &[]);
+        if !fresh {
+            pass.set_pipeline(&self.decay_pipeline);
+            pass.draw(0..3, 0..1);
         }
-        // 2. Trails: fade what is there, add the LEDs.
-        if trails {
-            let fresh = self.trails_fresh;
-            let mut pass = begin(
-                encoder,
-                "trails",
-                &t.trail.view,
-                fresh.then_some(wgpu::Color::TRANSPARENT),
-            );
-            pass.set_bind_group(0, &self.trail_globals_bg, &[]);
-            if !fresh {
-                pass.set_pipeline(&self.decay_pipeline);
-                pass.draw(0..3, 0..1);
-            }
-            if drone_instances > 0 {
-                pass.set_pipeline(&self.drone_pipeline);
-                pass.set_vertex_buffer(0, self.drones.slice(..));
-                pass.draw(0..drone_vertices, 0..drone_instances);
-            }
-            self.trails_fresh = false;
+        if drone_instances > 0 {
+            pass.set_pipeline(&self.drone_pipeline);
+            pass.set_vertex_buffer(0, self.drones.slice(..));
+            pass.draw(0..drone_vertices(), 0..drone_instances);
         }
-        // 3. Bloom at a quarter and an eighth of the resolution.
-        if self.options.bloom {
-            bloom::encode(encoder, &self.bloom, &t.bloom, &self.globals_bg, &t.hdr);
+        drop(pass);
+        self.trails_fresh = false;
+    }
+
+    /// Pass 4: the composite where drones can light and the tone-mapped background elsewhere,
+    /// with the globals already bound. Leaves the scissor set.
+    fn draw_composite(&self, pass: &mut wgpu::RenderPass<'_>, variant: Variant, lit: Lit) {
+        let t = &self.targets;
+        let whole = PixelRect::whole(t.width, t.height);
+        let (inside, outside) = match lit {
+            Lit::Nothing => (None, Some(whole)),
+            Lit::Part(r) => (Some(r), None),
+            Lit::Whole => (Some(whole), None),
+        };
+        let around = inside.into_iter().flat_map(|r| r.around(t.width, t.height));
+        pass.set_pipeline(&self.fill_pipeline);
+        pass.set_bind_group(1, &t.background_ldr.source, &[]);
+        for band in outside.into_iter().chain(around) {
+            band.scissor(pass);
+            pass.draw(0..3, 0..1);
         }
-        // 4. Composite and tone map; 5. overlay.
-        {
-            // The composite covers every pixel: nothing to clear.
-            let mut pass = begin(encoder, "composite", output, None);
-            pass.set_pipeline(composite);
-            pass.set_bind_group(0, &self.globals_bg, &[]);
+        if let Some(r) = inside {
+            r.scissor(pass);
+            pass.set_pipeline(self.composite(variant));
             pass.set_bind_group(1, &t.composite, &[]);
             pass.draw(0..3, 0..1);
-            if glyph_count > 0 {
-                pass.set_pipeline(&self.overlay_pipeline);
-                pass.set_vertex_buffer(0, self.glyphs.slice(..));
-                pass.draw(0..4, 0..glyph_count);
-            }
         }
-        Ok(())
     }
+}
+
+/// Vertices of one instance of the drone draw: a triangle per drone.
+fn drone_vertices() -> u32 {
+    3 * DRONES_PER_INSTANCE as u32
 }
 
 /// A render pass on one colour target, cleared to `clear` or loading what is there.

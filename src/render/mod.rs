@@ -24,6 +24,7 @@ mod font;
 mod frame;
 mod gpu;
 mod offscreen;
+mod region;
 pub mod snapshot;
 mod video;
 mod window;

@@ -204,6 +204,36 @@ fn empty_scene_draws_the_sky_and_bad_input_is_an_error() {
     ));
 }
 
+/// The renderer runs the bloom and the composite only on the part of the frame drones can
+/// change and fills the rest with the cached, tone-mapped background. Both must give what
+/// drawing everything gives: a lone drone alone, and with drones out of view on all four sides
+/// (which make the whole frame "lit"); the sky with nothing drawn, and with only those drones.
+#[test]
+fn drawing_only_where_drones_light_changes_no_pixel() {
+    let camera = Camera::orbit(Vec3::new(0.0, 0.0, 40.0), 60.0, 0.0, 5.0);
+    let lone = DroneVisual {
+        position: Vec3::new(3.0, 0.0, 42.0),
+        color: Rgb::new(255, 190, 60),
+    };
+    let beside: Vec<DroneVisual> = [(-90.0, 40.0), (90.0, 40.0), (0.0, 95.0), (0.0, -15.0)]
+        .into_iter()
+        .map(|(x, z)| DroneVisual {
+            position: Vec3::new(x, 0.0, z),
+            color: Rgb::WHITE,
+        })
+        .collect();
+    let with_lone: Vec<DroneVisual> = beside.iter().copied().chain([lone]).collect();
+    let mut r = renderer(640, 360, RenderOptions::default());
+    // The whole-frame renders first, so stale pixels would show in the partial ones.
+    let whole = render(&mut r, &with_lone, camera);
+    let sky_whole = render(&mut r, &beside, camera);
+    let part = render(&mut r, &[lone], camera);
+    let sky = render(&mut r, &[], camera);
+    assert!(differing_pixels(&whole, &sky, 8) > 100, "the drone glows");
+    assert_eq!(differing_pixels(&part, &whole, 1), 0, "around a lone drone");
+    assert_eq!(differing_pixels(&sky, &sky_whole, 1), 0, "the sky");
+}
+
 fn ring_at(t: f64) -> (Vec<DroneVisual>, Camera) {
     let camera = Camera::audience(Vec3::new(-15.0, 0.0, 30.0), Vec3::new(15.0, 0.0, 60.0));
     (demo::ring(48, t as f32), camera)
