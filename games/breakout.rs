@@ -38,10 +38,17 @@ const BRICKS_TOP: f32 = 22.0;
 const PADDLE: Tag = Tag::Player;
 const BALL: Tag = Tag::Bullet;
 const BRICK: Tag = Tag::Enemy;
-/// The lives display; its `state` is the lives left.
+/// The lives display.
 const LIVES_SHOWN: Tag = Tag::Custom(1);
-/// An invisible entity whose `state` is the number of brick rows still to build.
-const BUILDER: Tag = Tag::Custom(2);
+
+/// The game's own state, kept in the world so every branch of the frame tree has its own.
+#[derive(Clone, Debug)]
+struct State {
+    /// Lives left.
+    lives: i64,
+    /// Brick rows still to build after the wall was cleared.
+    rows_to_build: i64,
+}
 
 const ROW_COLORS: [Rgb; 5] = [
     Rgb::new(255, 70, 70),
@@ -180,8 +187,9 @@ impl Breakout {
         }
         if next(v).y < 0.0 {
             world.despawn(id);
-            let lives = world.tag_state(LIVES_SHOWN) - 1;
-            world.set_tag_state(LIVES_SHOWN, lives);
+            let state = Self::state_mut(world);
+            state.lives -= 1;
+            let lives = state.lives;
             if let Some(e) = world
                 .entities_mut()
                 .iter_mut()
@@ -202,13 +210,19 @@ impl Breakout {
     /// A cleared wall is rebuilt, a row every three ticks (so its drones arrive a few at a
     /// time).
     fn rebuild(world: &mut World) {
-        let left = world.tag_state(BUILDER);
+        let left = Self::state_mut(world).rows_to_build;
         if left == 0 && world.with_tag(BRICK).is_empty() {
-            world.set_tag_state(BUILDER, BRICK_ROWS);
+            Self::state_mut(world).rows_to_build = BRICK_ROWS;
         } else if left > 0 && world.tick.is_multiple_of(3) {
             Self::spawn_brick_row(world, BRICK_ROWS - left);
-            world.set_tag_state(BUILDER, left - 1);
+            Self::state_mut(world).rows_to_build = left - 1;
         }
+    }
+
+    fn state_mut(world: &mut World) -> &mut State {
+        world
+            .state_mut::<State>()
+            .expect("breakout's state, set by init")
     }
 
     /// Where the ball will next reach the paddle's row, by playing the world forward.
@@ -281,20 +295,16 @@ impl Game for Breakout {
         world.spawn(Entity::new(PADDLE, at, paddle, Motion::Tracked).on_layer(1));
         Self::serve(world);
         world.show_score(Vec2::new(29.0, ROWS as f32 - 7.0), Rgb::new(250, 250, 250));
-        let mut lives = Entity::new(
+        world.spawn(Entity::new(
             LIVES_SHOWN,
             Vec2::new(29.0, ROWS as f32 - 10.0),
             lives_sprite(LIVES),
             Motion::Tracked,
-        );
-        lives.state = LIVES;
-        world.spawn(lives);
-        world.spawn(Entity::new(
-            BUILDER,
-            Vec2::ZERO,
-            Arc::new(Sprite::default()),
-            Motion::Tracked,
         ));
+        world.set_state(State {
+            lives: LIVES,
+            rows_to_build: 0,
+        });
     }
 
     fn decision(&self, world: &World) -> Option<Decision> {

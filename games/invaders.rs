@@ -43,24 +43,30 @@ const ENTRY_SPEED: f32 = 0.3;
 /// An invader this low has reached the ship.
 const LANDED: f32 = SHIP_Y + 3.0;
 const LIVES: i64 = 3;
-const INVULNERABLE_TICKS: i64 = 15;
+const INVULNERABLE_TICKS: u32 = 15;
 
 const SHIP: Tag = Tag::Player;
 const INVADER: Tag = Tag::Enemy;
 const BULLET: Tag = Tag::Bullet;
 const BOMB: Tag = Tag::Custom(1);
 const EXPLOSION: Tag = Tag::Custom(2);
-/// The lives display; its `state` is the lives left.
+/// The lives display.
 const LIVES_SHOWN: Tag = Tag::Custom(3);
-// Invisible entities holding the formation's state in their `state`.
-/// Marching direction, +1 or -1.
-const MARCH: Tag = Tag::Custom(10);
-/// Ticks left of stepping down.
-const DROP: Tag = Tag::Custom(11);
-/// Ticks left of a new wave flying in.
-const ENTER: Tag = Tag::Custom(12);
-/// Ticks left of the ship's protection after a hit.
-const SHIELD: Tag = Tag::Custom(13);
+
+/// The game's own state, kept in the world so every branch of the frame tree has its own.
+#[derive(Clone, Debug)]
+struct State {
+    /// Lives left.
+    lives: i64,
+    /// The formation's marching direction, +1 or -1.
+    march: f32,
+    /// Ticks left of the formation stepping down.
+    drop: u32,
+    /// Ticks left of a new wave flying in.
+    enter: u32,
+    /// Ticks left of the ship's protection after a hit.
+    shield: u32,
+}
 
 const SHIP_COLOR: Rgb = Rgb::new(80, 255, 120);
 
@@ -149,29 +155,42 @@ impl Invaders {
         }
     }
 
+    fn state(world: &World) -> &State {
+        world
+            .state::<State>()
+            .expect("invaders' state, set by init")
+    }
+
+    fn state_mut(world: &mut World) -> &mut State {
+        world
+            .state_mut::<State>()
+            .expect("invaders' state, set by init")
+    }
+
     /// The formation marches, steps down at the edges and speeds up as it thins out.
     fn march(world: &mut World) {
         let invaders = world.with_tag(INVADER);
         if invaders.is_empty() {
             if world.with_tag(EXPLOSION).is_empty() {
                 Self::spawn_wave(world, ENTRY);
-                world.set_tag_state(ENTER, (ENTRY / ENTRY_SPEED).round() as i64);
-                world.set_tag_state(DROP, 0);
+                let state = Self::state_mut(world);
+                state.enter = (ENTRY / ENTRY_SPEED).round() as u32;
+                state.drop = 0;
             }
             return;
         }
         let (columns, rows) = FORMATION;
         let thinned = 1.0 - invaders.len() as f32 / (columns * rows) as f32;
         let speed = 0.1 + 0.2 * thinned;
-        let dir = world.tag_state(MARCH) as f32;
-        let (enter, drop) = (world.tag_state(ENTER), world.tag_state(DROP));
-        let velocity = if enter > 0 {
-            world.set_tag_state(ENTER, enter - 1);
+        let state = Self::state_mut(world);
+        let dir = state.march;
+        let velocity = if state.enter > 0 {
+            state.enter -= 1;
             Vec2::new(0.0, -ENTRY_SPEED)
-        } else if drop > 0 {
-            world.set_tag_state(DROP, drop - 1);
-            if drop == 1 {
-                world.set_tag_state(MARCH, -dir as i64);
+        } else if state.drop > 0 {
+            state.drop -= 1;
+            if state.drop == 0 {
+                state.march = -dir;
             }
             Vec2::new(0.0, -0.25)
         } else {
@@ -182,7 +201,7 @@ impl Invaders {
                 (lo.min(a.x), hi.max(b.x))
             });
             if (dir > 0.0 && hi + speed > COLUMNS as f32 - 1.0) || (dir < 0.0 && lo - speed < 0.0) {
-                world.set_tag_state(DROP, 3);
+                Self::state_mut(world).drop = 3;
                 Vec2::new(0.0, -0.25)
             } else {
                 Vec2::new(dir * speed, 0.0)
@@ -247,11 +266,13 @@ impl Invaders {
     }
 
     fn hurt_ship(world: &mut World) {
-        if world.tag_state(SHIELD) > 0 {
+        let state = Self::state_mut(world);
+        if state.shield > 0 {
             return;
         }
-        let lives = world.tag_state(LIVES_SHOWN) - 1;
-        world.set_tag_state(LIVES_SHOWN, lives);
+        state.lives -= 1;
+        state.shield = INVULNERABLE_TICKS;
+        let lives = state.lives;
         if let Some(e) = world
             .entities_mut()
             .iter_mut()
@@ -259,7 +280,6 @@ impl Invaders {
         {
             e.sprite = lives_sprite(lives);
         }
-        world.set_tag_state(SHIELD, INVULNERABLE_TICKS);
         if let Some(ship) = world.entities_mut().iter_mut().find(|e| e.tag == SHIP) {
             ship.sprite = ship_sprite(Rgb::new(90, 90, 90));
         }
@@ -271,12 +291,12 @@ impl Invaders {
     /// Whether choosing `option` now (and staying after) costs a life within `ticks` ticks.
     fn loses_life(&self, world: &World, option: usize, ticks: u32) -> bool {
         let mut w = world.clone();
-        let lives = world.tag_state(LIVES_SHOWN);
+        let lives = Self::state(world).lives;
         let mut choice = Some(option);
         for _ in 0..ticks {
             let option = self.decision(&w).map(|_| choice.take().unwrap_or(0));
             step_world(self, &mut w, option);
-            if w.tag_state(LIVES_SHOWN) < lives || w.game_over {
+            if Self::state(&w).lives < lives || w.game_over {
                 return true;
             }
         }
@@ -284,10 +304,10 @@ impl Invaders {
     }
 
     fn shield(world: &mut World) {
-        let left = world.tag_state(SHIELD);
-        if left > 0 {
-            world.set_tag_state(SHIELD, left - 1);
-            if left == 1
+        let state = Self::state_mut(world);
+        if state.shield > 0 {
+            state.shield -= 1;
+            if state.shield == 0
                 && let Some(ship) = world.entities_mut().iter_mut().find(|e| e.tag == SHIP)
             {
                 ship.sprite = ship_sprite(SHIP_COLOR);
@@ -327,19 +347,19 @@ impl Game for Invaders {
         Self::spawn_wave(world, 0.0);
         world.show_score(Vec2::new(1.0, ROWS as f32 - 6.0), Rgb::new(250, 250, 250));
         let at = Vec2::new(COLUMNS as f32 - 7.0, ROWS as f32 - 2.0);
-        let mut lives = Entity::new(LIVES_SHOWN, at, lives_sprite(LIVES), Motion::Tracked);
-        lives.state = LIVES;
-        world.spawn(lives);
-        for (tag, value) in [(MARCH, 1), (DROP, 0), (ENTER, 0), (SHIELD, 0)] {
-            let mut v = Entity::new(
-                tag,
-                Vec2::ZERO,
-                Arc::new(Sprite::default()),
-                Motion::Tracked,
-            );
-            v.state = value;
-            world.spawn(v);
-        }
+        world.spawn(Entity::new(
+            LIVES_SHOWN,
+            at,
+            lives_sprite(LIVES),
+            Motion::Tracked,
+        ));
+        world.set_state(State {
+            lives: LIVES,
+            march: 1.0,
+            drop: 0,
+            enter: 0,
+            shield: 0,
+        });
     }
 
     fn decision(&self, world: &World) -> Option<Decision> {

@@ -37,7 +37,7 @@ const LEDGE_Y: f32 = 5.0;
 const CHUNK: f32 = 14.0;
 const PIT: f32 = 3.0;
 const LIVES: i64 = 3;
-const SHIELD_TICKS: i64 = 30;
+const SHIELD_TICKS: u32 = 30;
 /// Ticks of running before the first jump may be chosen, so the opening plan needs no jump.
 const GET_SET: u64 = 5;
 
@@ -49,10 +49,8 @@ const BRICK: Tag = Tag::Pickup;
 const GOOMBA: Tag = Tag::Enemy;
 const COIN: Tag = Tag::Custom(2);
 const SQUASHED: Tag = Tag::Custom(3);
-/// The lives display; its `state` is the lives left.
+/// The lives display.
 const LIVES_SHOWN: Tag = Tag::Custom(4);
-/// An invisible entity whose `state` is the ticks of floating left after a life is lost.
-const SHIELD: Tag = Tag::Custom(10);
 /// The bottom row as drawn (the ground itself is invisible).
 const FLOOR: Tag = Tag::Custom(5);
 const FLOOR_COLOR: Rgb = Rgb::new(190, 100, 40);
@@ -68,6 +66,25 @@ const BRICK_USED: Rgb = Rgb::new(120, 70, 30);
 /// The jumper game.
 #[derive(Clone, Debug, Default)]
 pub struct Jumper;
+
+/// The game's own state, kept in the world so every branch of the frame tree has its own.
+#[derive(Clone, Debug)]
+struct State {
+    /// Lives left.
+    lives: i64,
+    /// Ticks of floating left after a life is lost.
+    shield: u32,
+}
+
+fn state(world: &World) -> &State {
+    world.state::<State>().expect("jumper's state, set by init")
+}
+
+fn state_mut(world: &mut World) -> &mut State {
+    world
+        .state_mut::<State>()
+        .expect("jumper's state, set by init")
+}
 
 /// Cap, face, shirt and legs; grey while floating after a lost life.
 fn hero_sprite(ghost: bool) -> Arc<Sprite> {
@@ -214,7 +231,7 @@ impl Jumper {
                 under_feet(lo + step, hi + step).then_some((lo.y, hi.y, Some(e.id), e.tag))
             })
             .collect();
-        if world.tag_state(SHIELD) > 0 {
+        if state(world).shield > 0 {
             solids.push((0.0, 0.0, None, GROUND));
         }
         solids
@@ -306,11 +323,13 @@ impl Jumper {
     }
 
     fn lose_life(world: &mut World) {
-        if world.tag_state(SHIELD) > 0 {
+        let state = state_mut(world);
+        if state.shield > 0 {
             return;
         }
-        let lives = world.tag_state(LIVES_SHOWN) - 1;
-        world.set_tag_state(LIVES_SHOWN, lives);
+        state.lives -= 1;
+        state.shield = SHIELD_TICKS;
+        let lives = state.lives;
         if let Some(e) = world
             .entities_mut()
             .iter_mut()
@@ -318,7 +337,6 @@ impl Jumper {
         {
             e.sprite = lives_sprite(lives);
         }
-        world.set_tag_state(SHIELD, SHIELD_TICKS);
         if let Some(hero) = world.entities_mut().iter_mut().find(|e| e.tag == HERO) {
             hero.sprite = hero_sprite(true);
         }
@@ -328,10 +346,10 @@ impl Jumper {
     }
 
     fn shield(world: &mut World) {
-        let left = world.tag_state(SHIELD);
-        if left > 0 {
-            world.set_tag_state(SHIELD, left - 1);
-            if left == 1
+        let state = state_mut(world);
+        if state.shield > 0 {
+            state.shield -= 1;
+            if state.shield == 0
                 && let Some(hero) = world.entities_mut().iter_mut().find(|e| e.tag == HERO)
             {
                 hero.sprite = hero_sprite(false);
@@ -343,12 +361,12 @@ impl Jumper {
     /// gained and whether a life was lost.
     fn outcome(&self, world: &World, first: usize, ticks: u32) -> (i64, bool) {
         let mut w = world.clone();
-        let lives = world.tag_state(LIVES_SHOWN);
+        let lives = state(world).lives;
         let mut choice = Some(first);
         for _ in 0..ticks {
             let option = self.decision(&w).map(|_| choice.take().unwrap_or(0));
             step_world(self, &mut w, option);
-            if w.tag_state(LIVES_SHOWN) < lives {
+            if state(&w).lives < lives {
                 return (w.score - world.score, true);
             }
         }
@@ -404,15 +422,16 @@ impl Game for Jumper {
         world.spawn(hero.with_collider().on_layer(2));
         world.show_score(Vec2::new(1.0, ROWS as f32 - 6.0), Rgb::new(255, 240, 80));
         let at = Vec2::new(COLUMNS as f32 - 7.0, ROWS as f32 - 2.0);
-        let mut lives = Entity::new(LIVES_SHOWN, at, lives_sprite(LIVES), Motion::Tracked);
-        lives.state = LIVES;
-        world.spawn(lives);
         world.spawn(Entity::new(
-            SHIELD,
-            Vec2::ZERO,
-            Arc::new(Sprite::default()),
+            LIVES_SHOWN,
+            at,
+            lives_sprite(LIVES),
             Motion::Tracked,
         ));
+        world.set_state(State {
+            lives: LIVES,
+            shield: 0,
+        });
     }
 
     fn decision(&self, world: &World) -> Option<Decision> {

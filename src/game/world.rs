@@ -268,7 +268,7 @@ impl World {
     }
 
     /// The first entity (in spawn order) with a tag: the one, for a tag a game uses once
-    /// (the player, the ball, a marker entity keeping a game variable).
+    /// (the player, the ball).
     pub fn first_tagged(&self, tag: Tag) -> Option<&Entity> {
         self.entities.iter().find(|e| e.tag == tag)
     }
@@ -276,19 +276,6 @@ impl World {
     /// Mutable access to the first entity with a tag.
     pub fn first_tagged_mut(&mut self, tag: Tag) -> Option<&mut Entity> {
         self.entities.iter_mut().find(|e| e.tag == tag)
-    }
-
-    /// A game variable kept in the `state` of the first entity with `tag` (0 if there is none).
-    pub fn tag_state(&self, tag: Tag) -> i64 {
-        self.first_tagged(tag).map_or(0, |e| e.state)
-    }
-
-    /// Sets the game variable kept in the `state` of the first entity with `tag` (nothing if
-    /// there is none).
-    pub fn set_tag_state(&mut self, tag: Tag, value: i64) {
-        if let Some(e) = self.first_tagged_mut(tag) {
-            e.state = value;
-        }
     }
 
     /// Ids of the entities with a tag.
