@@ -8,5 +8,6 @@ mod games;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    swarmcade::app::quiet_gpu_probe();
     cli::run(cli::Cli::parse(), games::all())
 }

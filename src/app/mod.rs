@@ -71,6 +71,29 @@ pub fn main(games: Vec<Arc<dyn Game>>) -> ExitCode {
     App::new(games).main()
 }
 
+/// Keeps GPU start-up quiet on machines without a Wayland session (ssh, containers, CI).
+///
+/// Mesa's Vulkan device-select layer asks Wayland for the default GPU whenever an instance is
+/// created, and where `XDG_RUNTIME_DIR` is unset libwayland prints "error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment" though nothing failed. Without that directory there
+/// is no Wayland display to ask, so the layer is switched off (`NODEVICE_SELECT=1`); wgpu
+/// still chooses the adapter. Left alone where the user steers the layer (`NODEVICE_SELECT`,
+/// `DRI_PRIME`, `MESA_VK_DEVICE_SELECT`). [`App::main`] calls it; a `main` of its own calls it
+/// first, before any thread starts (it sets an environment variable).
+#[allow(unsafe_code)]
+pub fn quiet_gpu_probe() {
+    let runtime_dir = std::env::var_os("XDG_RUNTIME_DIR");
+    let wayland_possible = runtime_dir.is_some_and(|dir| std::path::Path::new(&dir).is_dir());
+    let user_steers = ["NODEVICE_SELECT", "DRI_PRIME", "MESA_VK_DEVICE_SELECT"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some());
+    if cfg!(all(feature = "render", target_os = "linux")) && !wayland_possible && !user_steers {
+        // SAFETY: called at the start of `main`, before any other thread exists, so nothing
+        // reads the environment while it changes.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}
+
 /// A set of games and the command line that serves them.
 #[derive(Clone)]
 pub struct App {
@@ -116,8 +139,10 @@ impl App {
         &self.games
     }
 
-    /// Parses `std::env::args` and runs the command; see [`main`].
+    /// Parses `std::env::args` and runs the command; see [`main`]. Call it at the start of the
+    /// process, before any thread starts (see [`quiet_gpu_probe`]).
     pub fn main(&self) -> ExitCode {
+        quiet_gpu_probe();
         self.main_from(std::env::args_os())
     }
 

@@ -104,35 +104,29 @@ struct Summary {
     presses: usize,
 }
 
-/// Frame times in a fixed histogram (0.1 ms buckets up to 1 s): flat memory, any length.
-struct FrameTimes {
+/// Durations in a fixed histogram (0.1 ms buckets up to 1 s): flat memory, any length.
+struct MsHistogram {
     buckets: Vec<u32>,
     count: u64,
-    last: Option<Instant>,
 }
 
-impl FrameTimes {
+impl MsHistogram {
     const BUCKET_MS: f64 = 0.1;
 
-    fn new() -> FrameTimes {
-        FrameTimes {
+    fn new() -> MsHistogram {
+        MsHistogram {
             buckets: vec![0; 10_001],
             count: 0,
-            last: None,
         }
     }
 
-    fn record(&mut self, now: Instant) {
-        if let Some(last) = self.last {
-            let ms = now.duration_since(last).as_secs_f64() * 1e3;
-            let i = ((ms / Self::BUCKET_MS) as usize).min(self.buckets.len() - 1);
-            self.buckets[i] += 1;
-            self.count += 1;
-        }
-        self.last = Some(now);
+    fn add(&mut self, ms: f64) {
+        let i = ((ms / Self::BUCKET_MS) as usize).min(self.buckets.len() - 1);
+        self.buckets[i] += 1;
+        self.count += 1;
     }
 
-    /// The 99th percentile frame time in ms (the upper edge of its bucket).
+    /// The 99th percentile in ms (the upper edge of its bucket).
     fn p99_ms(&self) -> f64 {
         if self.count == 0 {
             return 0.0;
@@ -146,6 +140,43 @@ impl FrameTimes {
             }
         }
         self.buckets.len() as f64 * Self::BUCKET_MS
+    }
+}
+
+/// The window's frames: the time from one frame to the next, and the part of it spent
+/// drawing (acquire, encode, submit, present). A frame time well above the drawing time means
+/// the window waited on something else, such as a replan.
+struct FrameTimes {
+    intervals: MsHistogram,
+    drawing: MsHistogram,
+    last: Option<Instant>,
+}
+
+impl FrameTimes {
+    fn new() -> FrameTimes {
+        FrameTimes {
+            intervals: MsHistogram::new(),
+            drawing: MsHistogram::new(),
+            last: None,
+        }
+    }
+
+    /// A frame starts at `now`.
+    fn frame_started(&mut self, now: Instant) {
+        if let Some(last) = self.last {
+            self.intervals
+                .add(now.duration_since(last).as_secs_f64() * 1e3);
+        }
+        self.last = Some(now);
+    }
+
+    /// One line: "frame time p99 17.2 ms, drawing p99 16.9 ms".
+    fn describe(&self) -> String {
+        format!(
+            "frame time p99 {:.1} ms, drawing p99 {:.1} ms",
+            self.intervals.p99_ms(),
+            self.drawing.p99_ms()
+        )
     }
 }
 
@@ -165,10 +196,10 @@ impl WindowApp for PlayApp {
     }
 
     fn scene(&mut self, _now: f64) -> (Vec<DroneVisual>, Vec<String>) {
-        let p99 = {
+        let frame_times = {
             let mut frames = self.frames.lock().unwrap_or_else(|e| e.into_inner());
-            frames.record(Instant::now());
-            frames.p99_ms()
+            frames.frame_started(Instant::now());
+            frames.describe()
         };
         let shared = lock(&self.shared);
         let mut lines = Vec::new();
@@ -179,12 +210,17 @@ impl WindowApp for PlayApp {
             lines.extend(flown.lines.iter().cloned());
         }
         lines.push(format!(
-            "frame time p99 {p99:.1} ms (the display's refresh is 16.7 ms at 60 Hz)"
+            "{frame_times} (a 60 Hz display refreshes every 16.7 ms)"
         ));
         if shared.clock.paused {
             lines.push("paused (P to go on)".into());
         }
         (self.drones.clone(), lines)
+    }
+
+    fn drawn(&mut self, seconds: f64) {
+        let mut frames = self.frames.lock().unwrap_or_else(|e| e.into_inner());
+        frames.drawing.add(seconds * 1e3);
     }
 
     fn key(&mut self, key: &str) {
@@ -407,7 +443,7 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
     shown?;
     let frames = frames.lock().unwrap_or_else(|e| e.into_inner());
     println!(
-        "{}: score {}, {} at tick {}; held ticks {}, late replans {}; input latency median {:.2} s over {} presses; frame time p99 {:.1} ms over {} frames",
+        "{}: score {}, {} at tick {}; held ticks {}, late replans {}; input latency median {:.2} s over {} presses; {} over {} frames",
         game.name(),
         summary.score,
         if summary.over { "game over" } else { "quit" },
@@ -416,8 +452,8 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         summary.misses,
         summary.latency_median,
         summary.presses,
-        frames.p99_ms(),
-        frames.count
+        frames.describe(),
+        frames.intervals.count
     );
     if let Some(path) = &args.skyc {
         let (show, _) = engine.finished_show();
@@ -425,4 +461,44 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         println!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn p99_is_the_upper_edge_of_the_bucket_holding_the_99th_percentile() {
+        let mut h = MsHistogram::new();
+        assert_eq!(h.p99_ms(), 0.0);
+        for _ in 0..99 {
+            h.add(16.66);
+        }
+        h.add(250.0);
+        assert!((h.p99_ms() - 16.7).abs() < 1e-9, "{}", h.p99_ms());
+        h.add(250.0);
+        assert!((h.p99_ms() - 250.1).abs() < 1e-9, "{}", h.p99_ms());
+        h.add(5_000.0);
+        assert_eq!(
+            h.buckets[h.buckets.len() - 1],
+            1,
+            "beyond 1 s goes in the last bucket"
+        );
+    }
+
+    #[test]
+    fn frame_times_are_intervals_between_frame_starts() {
+        let mut frames = FrameTimes::new();
+        let start = Instant::now();
+        for i in 0..4 {
+            frames.frame_started(start + Duration::from_millis(20 * i));
+            frames.drawing.add(12.0);
+        }
+        assert_eq!(frames.intervals.count, 3, "the first frame has no interval");
+        assert_eq!(
+            frames.describe(),
+            "frame time p99 20.1 ms, drawing p99 12.1 ms"
+        );
+    }
 }

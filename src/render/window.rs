@@ -28,6 +28,9 @@ pub trait WindowApp {
     /// lines (planning time, misses, tree size, hidden drones, input latency, …). Called once per
     /// displayed frame, at the screen's refresh rate.
     fn scene(&mut self, now: f64) -> (Vec<DroneVisual>, Vec<String>);
+    /// How long the window took to draw the frame it just showed (acquire, encode, submit,
+    /// present; seconds), after each frame.
+    fn drawn(&mut self, _seconds: f64) {}
     /// A key press not handled by the window: "Left", "Right", "Up", "Down", "Space", "Enter",
     /// "Backspace", "A".."Z", "0".."9" (P for pause and R for restart arrive here too).
     fn key(&mut self, key: &str);
@@ -273,7 +276,7 @@ impl Handler {
         }
     }
 
-    fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RenderError> {
+    fn redraw(&mut self) -> Result<(), RenderError> {
         let now = Instant::now();
         if let Some(last) = self.last_frame {
             let dt = now.duration_since(last).as_secs_f64().max(1e-6);
@@ -288,7 +291,20 @@ impl Handler {
         }
         self.last_frame = Some(now);
         let t = now.duration_since(self.start).as_secs_f64();
-        let (drones, mut lines) = self.app.scene(t);
+        let (drones, lines) = self.app.scene(t);
+        let drawing = Instant::now();
+        let drawn = self.draw(drones, lines);
+        self.app.drawn(drawing.elapsed().as_secs_f64());
+        drawn
+    }
+
+    /// Draws one frame: the drones with the overlay's `lines` (and the window's own, when
+    /// the overlay is on).
+    fn draw(
+        &mut self,
+        drones: Vec<DroneVisual>,
+        mut lines: Vec<String>,
+    ) -> Result<(), RenderError> {
         let camera = self.camera();
         let show_overlay = self.show_overlay;
         let fps = self.fps;
@@ -336,7 +352,6 @@ impl Handler {
         s.gpu.queue.submit([encoder.finish()]);
         s.window.pre_present_notify();
         s.gpu.queue.present(texture);
-        let _ = event_loop;
         s.gpu.take_error()
     }
 }
@@ -408,7 +423,7 @@ impl ApplicationHandler for Handler {
                 o.distance = (o.distance * 0.9f32.powf(lines)).clamp(3.0, 5000.0);
             }
             WindowEvent::RedrawRequested => {
-                if let Err(e) = self.redraw(event_loop) {
+                if let Err(e) = self.redraw() {
                     self.fail(event_loop, e);
                 }
             }
