@@ -333,20 +333,36 @@ fn budget_makes_play_deterministic(
 #[test]
 fn the_show_is_the_same_on_any_number_of_threads() {
     use swarmcade::controller::{Driver, run_headless};
-    let fly = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("a thread pool");
-        pool.install(|| {
-            let mut engine = budgeted_engine("invaders", 5, |_| {});
-            run_headless(&mut engine, &mut Driver::Autoplay(5), 80, |_, _| {});
-            engine.finished_show().0
-        })
-    };
-    let one = fly(1);
-    assert!(fly(2) == one, "2 threads fly another show than 1");
-    assert!(fly(16) == one, "16 threads fly another show than 1");
+    // Invaders at its default count; shapes at 5,000 drones, enough for the planner's
+    // conflict sweep to split into chunks on the pool.
+    for (name, drones, ticks) in [("invaders", None, 80), ("shapes", Some(5_000), 25)] {
+        let fly = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a thread pool");
+            pool.install(|| {
+                let mut engine = match drones {
+                    None => budgeted_engine(name, 5, |_| {}),
+                    Some(drones) => {
+                        let game = game(name).resized(drones).expect("shapes resizes");
+                        let mut config = EngineConfig {
+                            drones,
+                            seed: 5,
+                            ..EngineConfig::default()
+                        };
+                        config.planner.work_budget = Some(60_000);
+                        Engine::new(game, config).expect("the game starts")
+                    }
+                };
+                run_headless(&mut engine, &mut Driver::Autoplay(5), ticks, |_, _| {});
+                engine.finished_show().0
+            })
+        };
+        let one = fly(1);
+        assert!(fly(2) == one, "{name}: 2 threads fly another show than 1");
+        assert!(fly(16) == one, "{name}: 16 threads fly another show than 1");
+    }
 }
 
 /// After a loss, a sprite pixel whose way is blocked by the lost drone goes short for a frame.
