@@ -110,6 +110,10 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         "planning per tick: median {median:.2} ms, p99 {p99:.2} ms, max {max:.2} ms; misses {}, paused ticks {}, refused steps {}",
         stats.misses, stats.pauses, stats.rejected_steps
     );
+    let (tick_median, tick_p99, tick_max) = percentiles(&stats.tick_ms);
+    println!(
+        "engine time per tick (the step, the game's new frames and the replan): median {tick_median:.2} ms, p99 {tick_p99:.2} ms, max {tick_max:.2} ms"
+    );
     println!(
         "holds: {} ticks held, longest hold {} ticks{}",
         stats.pauses,

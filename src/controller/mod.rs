@@ -390,6 +390,9 @@ pub struct TickReport {
 pub struct EngineStats {
     /// Replan time of every tick, milliseconds.
     pub planning_ms: Vec<f64>,
+    /// The whole of every tick's work, milliseconds: the step flown and checked, the game's
+    /// new frames and the replan (what a live show must fit in the tick).
+    pub tick_ms: Vec<f64>,
     /// Ticks whose replan failed or overran.
     pub misses: u32,
     /// Ticks the swarm held because the buffer ran dry.
@@ -943,6 +946,7 @@ impl Engine {
 
     /// One tick of Algorithm 1.
     pub fn tick(&mut self) -> TickReport {
+        let started = Instant::now();
         self.apply_decisions();
         let root = self.tree.root();
         let next = self
@@ -992,6 +996,9 @@ impl Engine {
         }
         self.stats.max_tree_frames = self.stats.max_tree_frames.max(report.tree_frames);
         self.stats.hidden_drones.push(report.hidden_drones);
+        self.stats
+            .tick_ms
+            .push(started.elapsed().as_secs_f64() * 1e3);
         report
     }
 

@@ -164,7 +164,9 @@ impl SkyCanvas {
                 keys.push((e.id.0, k as u32, e.motion == Motion::Tracked));
             }
         }
-        Ok((Frame::new(pixels, self.safe_distance)?, keys))
+        // Every pixel kept is at least `hide_within`, more than the safe distance, from those
+        // before it.
+        Ok((Frame::from_separated(pixels)?, keys))
     }
 
     /// The tracking specification Ω between two rasterised frames: each tracked sprite pixel
@@ -312,6 +314,40 @@ mod tests {
     fn canvas() -> SkyCanvas {
         let limits = Limits::default();
         SkyCanvas::new(20, 20, CanvasConfig::for_limits(&limits), &limits)
+    }
+
+    /// The rasteriser builds its frames without the pairwise check of `Frame::new`, relying
+    /// on hiding pixels that come too close: overlapping tracked sprites at random fractional
+    /// places (and a NaN one) must still give frames that pass it.
+    #[test]
+    fn rasterised_frames_keep_the_safe_distance_without_the_frame_check() {
+        use rand::{Rng, SeedableRng};
+        let canvas = canvas();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let block = Arc::new(Sprite::from_rows(&["###", "#.#", "###"], |_| Rgb::WHITE));
+        for _ in 0..50 {
+            let mut world = World::new(20, 20, 1);
+            for _ in 0..12 {
+                let at = Vec2::new(rng.random_range(0.0..17.0), rng.random_range(0.0..17.0));
+                world.spawn(Entity::new(Tag::Enemy, at, block.clone(), Motion::Tracked));
+            }
+            let (frame, _) = canvas.rasterize(&world).expect("finite");
+            assert!(
+                Frame::new(frame.pixels().to_vec(), canvas.safe_distance).is_ok(),
+                "a rasterised frame breaks the safe distance"
+            );
+        }
+        let mut world = World::new(20, 20, 1);
+        world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(f32::NAN, 3.0),
+            block,
+            Motion::Tracked,
+        ));
+        assert!(matches!(
+            canvas.rasterize(&world),
+            Err(FrameError::NotFinite { .. })
+        ));
     }
 
     /// An invader turning into an explosion: a new sprite whose pixels lie near the old ones

@@ -43,20 +43,26 @@ pub struct Frame {
     pixels: Vec<Pixel>,
 }
 
+/// The first pixel whose position is not finite, as an error.
+fn check_finite(pixels: &[Pixel]) -> Result<(), FrameError> {
+    match pixels
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !p.position.is_finite())
+    {
+        Some((index, p)) => Err(FrameError::NotFinite {
+            index,
+            position: p.position,
+        }),
+        None => Ok(()),
+    }
+}
+
 impl Frame {
     /// Builds a frame, checking that positions are finite and pairwise at least `safe_distance`
     /// apart; the error names the first two offending pixels. Runs in near-linear time.
     pub fn new(pixels: Vec<Pixel>, safe_distance: f32) -> Result<Frame, FrameError> {
-        if let Some((index, p)) = pixels
-            .iter()
-            .enumerate()
-            .find(|(_, p)| !p.position.is_finite())
-        {
-            return Err(FrameError::NotFinite {
-                index,
-                position: p.position,
-            });
-        }
+        check_finite(&pixels)?;
         let mut grid = SpatialHash::new(safe_distance.max(1e-3));
         for (i, p) in pixels.iter().enumerate() {
             let mut clash = None;
@@ -78,6 +84,15 @@ impl Frame {
             }
             grid.insert(p.position, i as u32);
         }
+        Ok(Frame { pixels })
+    }
+
+    /// A frame from pixels the caller already keeps more than the safe distance apart (the
+    /// canvas's rasteriser hides every pixel closer than that to one drawn before it), so only
+    /// finiteness is checked: the pairwise check of [`Frame::new`] was a seventh of all the
+    /// CPU time of a 16,000-drone game.
+    pub(crate) fn from_separated(pixels: Vec<Pixel>) -> Result<Frame, FrameError> {
+        check_finite(&pixels)?;
         Ok(Frame { pixels })
     }
 
