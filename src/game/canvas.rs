@@ -133,7 +133,9 @@ impl SkyCanvas {
             (-e.layer, e.id)
         });
         let hide_within = self.hide_within();
-        let mut grid = SpatialHash::new(hide_within);
+        // Cells twice the query radius (8 cells a query, not 27; whether a pixel is hidden does
+        // not depend on the order the query meets its neighbours).
+        let mut grid = SpatialHash::new(2.0 * hide_within);
         let mut pixels: Vec<Pixel> = Vec::new();
         let mut keys = Vec::new();
         let (w, h) = (self.columns as f32, self.rows as f32);
@@ -268,7 +270,10 @@ impl SkyCanvas {
             .iter()
             .map(|w| motion(w).1.length())
             .fold(0.0f32, f32::max);
-        let mut grid = SpatialHash::new(gap + 2.0 * longest);
+        // Cells twice the query radius: a query then looks in 8 cells instead of 27 (the
+        // pixels lie in one plane, so most of those 27 were empty), and the result does not
+        // depend on the order in which a query meets the pairs.
+        let mut grid = SpatialHash::new(2.0 * (gap + 2.0 * longest));
         for (k, w) in tracked.iter().enumerate() {
             grid.insert(motion(w).0, k as u32);
         }
