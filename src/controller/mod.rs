@@ -14,7 +14,7 @@ mod script;
 
 pub use script::{Driver, InputScript, PressOdds, ScriptError, run_headless};
 
-use crate::game::{CanvasConfig, Game, SkyCanvas, World, step_world};
+use crate::game::{CanvasConfig, Decision, Game, SkyCanvas, World, step_world};
 use crate::model::{DecisionVariable, Frame, FrameError, FrameId, FramePlan, FrameTree, Show};
 use crate::motion::{Limits, SpatialHash};
 use crate::planner::{ParkingVolume, PlanError, PlannerParams, Spicomp, initial_formation};
@@ -232,6 +232,10 @@ pub fn probe_max_pixels(
 const REHEARSALS: u64 = 4;
 /// ... and this many ticks long.
 const REHEARSAL_TICKS: u64 = 60;
+/// Ticks between two forecasts past the buffer (see [`Forecast`])...
+const FORECAST_EVERY: u64 = 5;
+/// ... and how far past it each looks.
+const FORECAST_TICKS: u64 = 20;
 
 /// Where the game will need fresh drones: every position where a pixel appears that no tracked
 /// pixel carries in and no pixel of the frame before stands within a step's reach of — a
@@ -266,19 +270,57 @@ fn rehearse(
     seed: u64,
     rehearsal: u64,
 ) -> Result<Vec<glam::Vec3>, EngineError> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e4e_a25e ^ rehearsal);
+    fresh_pixels(game, world, canvas, reach, REHEARSAL_TICKS, |d| {
+        rng.random_range(0..d.options.len().max(1))
+    })
+}
+
+/// The game played on past the frame tree along its default options, to see where fresh
+/// drones will be needed before those frames enter the tree: the frame tree sees 1.2 s ahead,
+/// and a hidden drone 10 m away needs longer than that to get there. The planner's supply
+/// sends idle hidden drones towards what the forecast finds (as towards pixels it failed to
+/// serve).
+struct Forecast {
+    game: Arc<dyn Game>,
+    world: World,
+    canvas: SkyCanvas,
+    reach: f32,
+}
+
+impl Forecast {
+    fn run(&self) -> Result<Vec<glam::Vec3>, EngineError> {
+        fresh_pixels(
+            self.game.as_ref(),
+            &self.world,
+            &self.canvas,
+            self.reach,
+            FORECAST_TICKS,
+            |d| d.default,
+        )
+    }
+}
+
+/// Where pixels needing a fresh drone appear over `ticks` ticks of the game played on from
+/// `world` with the options `choose` picks.
+fn fresh_pixels(
+    game: &dyn Game,
+    world: &World,
+    canvas: &SkyCanvas,
+    reach: f32,
+    ticks: u64,
+    mut choose: impl FnMut(&Decision) -> usize,
+) -> Result<Vec<glam::Vec3>, EngineError> {
     let mut demand = Vec::new();
     let mut world = world.clone();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e4e_a25e ^ rehearsal);
     let (mut frame, mut keys) = canvas
         .rasterize(&world)
         .map_err(|source| EngineError::Frame { tick: 0, source })?;
-    for tick in 1..=REHEARSAL_TICKS {
+    for tick in 1..=ticks {
         if world.game_over {
             break;
         }
-        let option = game
-            .decision(&world)
-            .map(|d| rng.random_range(0..d.options.len().max(1)));
+        let option = game.decision(&world).map(|d| choose(&d));
         step_world(game, &mut world, option);
         let (next, next_keys) = canvas
             .rasterize(&world)
@@ -984,7 +1026,14 @@ impl Engine {
         if !paused {
             self.fill_buffer(false).ok();
         }
-        let report = self.replan(paused);
+        // The forecast plays the game on while the planner replans (on another core where
+        // there is one); the planner takes it after this replan, whatever the threads.
+        let forecast = self.forecast_job();
+        let (forecast, report) =
+            rayon::join(|| forecast.map(|job| job.run()), || self.replan(paused));
+        if let Some(Ok(points)) = forecast {
+            self.planner.note_forecast(&points);
+        }
         self.stats
             .planning_ms
             .push(report.planning.as_secs_f64() * 1e3);
@@ -1000,6 +1049,30 @@ impl Engine {
             .tick_ms
             .push(started.elapsed().as_secs_f64() * 1e3);
         report
+    }
+
+    /// Every [`FORECAST_EVERY`] ticks, a forecast from the end of the buffer's default branch
+    /// (see [`Forecast`]).
+    fn forecast_job(&self) -> Option<Forecast> {
+        let now = self.tree.node(self.tree.root()).tick;
+        if !now.is_multiple_of(FORECAST_EVERY) {
+            return None;
+        }
+        let mut frontier = self.tree.root();
+        while let Some(next) = self
+            .tree
+            .next_effective(frontier)
+            .filter(|&n| self.worlds.contains_key(&n))
+        {
+            frontier = next;
+        }
+        let (world, _) = self.worlds.get(&frontier)?;
+        Some(Forecast {
+            game: self.game.clone(),
+            world: world.clone(),
+            canvas: self.canvas.clone(),
+            reach: self.config.limits.reach(self.config.step),
+        })
     }
 
     /// Applies the presses since the last tick to the open decision frames, pruning the

@@ -290,7 +290,7 @@ fn the_benchmark_tree_plans_and_verifies_on_every_branch() {
 /// the same show however loaded the machine is, even when the budget cuts the planner short.
 #[test]
 fn a_trial_budget_makes_play_deterministic() {
-    budget_makes_play_deterministic(|params| params.trial_budget = Some(20), "trial budget");
+    budget_makes_play_deterministic(|params| params.trial_budget = Some(10), "trial budget");
 }
 
 #[test]

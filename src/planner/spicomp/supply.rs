@@ -95,6 +95,10 @@ pub(super) struct DemandMap {
     unserved_total: f32,
 }
 
+/// Weight a pixel of the forecast past the frame tree adds to its bin (fading likewise; as a
+/// pixel unserved: half of it was measured too, and did no better).
+const FORECAST_WEIGHT: f32 = 4.0;
+
 /// Weight a pixel the planner could not serve adds to its bin...
 const UNSERVED_WEIGHT: f32 = 4.0;
 /// ... fading by this factor each planning call (a half-life of about 14 s).
@@ -169,6 +173,11 @@ impl Spicomp {
 
     /// Pixels the planner could not serve: supply flows there too.
     pub(super) fn note_unserved(&mut self, pixels: &[Vec3]) {
+        self.add_fading_demand(pixels, UNSERVED_WEIGHT);
+    }
+
+    /// Adds `weight` for each of `pixels` to the fading part of the demand.
+    fn add_fading_demand(&mut self, pixels: &[Vec3], weight: f32) {
         if pixels.is_empty() || self.demand.total <= 0.0 {
             return;
         }
@@ -178,9 +187,15 @@ impl Spicomp {
                 .demand
                 .unserved
                 .entry(bin_of((p.dot(a), p.dot(b))))
-                .or_default() += UNSERVED_WEIGHT;
-            self.demand.unserved_total += UNSERVED_WEIGHT;
+                .or_default() += weight;
+            self.demand.unserved_total += weight;
         }
+    }
+
+    /// Pixels needing fresh drones that the game will show past the frame tree (a forecast
+    /// along its default options): supply flows there as to pixels unserved.
+    pub fn note_forecast(&mut self, pixels: &[Vec3]) {
+        self.add_fading_demand(pixels, FORECAST_WEIGHT);
     }
 
     /// The demand given to [`Spicomp::set_demand`].
