@@ -3,7 +3,7 @@
 //!
 //! * `frame_transformation/N`: one frame transformation — the deepest frame of a linear show
 //!   (no decisions, a 12-tick buffer) is unplanned and `Spicomp::plan` plans it again, at
-//!   500 … 5,000 drones.
+//!   500 … 16,000 drones.
 //! * `new_leaf_level/N`: one new level of leaves of a depth-10 contingency tree with 2 options
 //!   every 3 ticks (16 leaves), as each tick of a game adds, at 1,000 and 2,000 drones.
 //!
@@ -98,7 +98,7 @@ fn frame_transformation(c: &mut Criterion) {
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
-    for n in [500usize, 1_000, 2_000, 5_000] {
+    for n in [500usize, 1_000, 2_000, 5_000, 16_000] {
         let game = scene(n, 1, 1);
         let (planner, tree) = problem(n, game, 12, 16, |t| deepest_leaves(t)[..1].to_vec());
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
