@@ -75,12 +75,9 @@ fn ring(centre: (i32, i32), r: i32) -> impl Iterator<Item = (i32, i32)> {
     let (x, y) = centre;
     (-r..=r).flat_map(move |dx| {
         let edge = dx.abs() == r;
-        let dys: Vec<i32> = if edge {
-            (-r..=r).collect()
-        } else {
-            vec![-r, r]
-        };
-        dys.into_iter().map(move |dy| (x + dx, y + dy))
+        (-r..=r)
+            .filter(move |dy| edge || dy.abs() == r)
+            .map(move |dy| (x + dx, y + dy))
     })
 }
 
