@@ -3,10 +3,11 @@
 //! free their drones at the left edge, a hundred metres away — and after a few hundred ticks
 //! no free drone is within reach of the pixels coming in. The frame tree sees only a second
 //! ahead, so the backward search cannot bring drones from that far; this conveyor does it
-//! ahead of time, from the demand the engine rehearsed before the show.
+//! ahead of time, from the demand the engine rehearsed before the show, the pixels it failed
+//! to serve lately, and what its forecast past the frame tree finds.
 //!
 //! The display is divided into square bins; each wants a share of the idle hidden drones in
-//! proportion to its rehearsed demand. A parked drone in a bin holding more than its share
+//! proportion to its demand. A parked drone in a bin holding more than its share
 //! steps back out of the parking plane into the lane behind it, crosses that lane at full
 //! speed to the nearest bin short of its share, and steps forward into the parking plane
 //! there. Every move is checked against the step's other motions; a drone that cannot move
@@ -87,7 +88,8 @@ pub(super) struct DemandMap {
     points: Vec<Vec3>,
     weights: FxHashMap<(i32, i32), f32>,
     total: f32,
-    /// Demand the planner failed to serve (pixels left short), fading with each call.
+    /// Demand the planner failed to serve (pixels left short) and demand the forecast past the
+    /// frame tree found ([`Spicomp::note_forecast`]), fading with each call.
     unserved: FxHashMap<(i32, i32), f32>,
     unserved_total: f32,
 }
@@ -117,7 +119,7 @@ impl DemandMap {
 }
 
 impl DemandMap {
-    /// The weight of a bin: rehearsed, and unserved lately.
+    /// The weight of a bin: rehearsed, and unserved or forecast lately.
     fn weight(&self, bin: (i32, i32)) -> f32 {
         self.weights.get(&bin).copied().unwrap_or(0.0)
             + self.unserved.get(&bin).copied().unwrap_or(0.0)
@@ -127,7 +129,7 @@ impl DemandMap {
         self.total + self.unserved_total
     }
 
-    /// Lets the unserved demand fade (once per planning call).
+    /// Lets the unserved and forecast demand fade (once per planning call).
     pub(super) fn decay(&mut self) {
         if self.unserved.is_empty() {
             return;
