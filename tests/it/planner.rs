@@ -9,7 +9,7 @@ use swarmcade::planner::{
     ParkingVolume, PlanError, PlannerParams, Spicomp, TransitPlane, initial_formation,
 };
 use swarmcade::sim::{branch_show, branch_tracking};
-use swarmcade::verify::{VerifyOptions, verify};
+use swarmcade::verify::{BreachKind, VerifyOptions, verify};
 
 const SPACING: f32 = 2.12;
 
@@ -262,6 +262,84 @@ fn an_unreachable_pixel_names_the_pixel_and_the_nearest_drone() {
         other => panic!("unexpected {other}"),
     }
     assert!(err.to_string().contains("pixel 2"), "{err}");
+}
+
+/// A frame let go short of a pixel no drone reaches in time (the longest hold's allowance)
+/// does not block the frames after it: the pixel stays missing while it cannot be reached,
+/// and a frame far enough ahead shows it. A pixel that is new in a frame after the allowance
+/// must still be shown.
+#[test]
+fn a_pixel_let_go_short_stays_short_only_until_a_drone_can_reach_it() {
+    let chain = |dot_late: bool| {
+        let mut tree = FrameTree::new(frame((0.0, 0.0), 2, 1, &[]), 0, 0.1);
+        let mut leaf = tree.root();
+        for tick in 1..=16 {
+            let mut dots = vec![(8, 8)];
+            if dot_late && tick >= 2 {
+                dots.push((-2, 8)); // new at tick 2, after the allowance, no neighbour missing
+            }
+            let tracking = if tick == 1 {
+                rigid_tracking(2)
+            } else if dot_late && tick == 2 {
+                rigid_tracking(3)
+            } else {
+                rigid_tracking(if dot_late { 4 } else { 3 })
+            };
+            leaf = tree
+                .add_child(leaf, frame((0.0, 0.0), 2, 1, &dots), tracking)
+                .unwrap();
+        }
+        tree
+    };
+    let tree = chain(false);
+    let mut planner = planner_for(&tree, 10, 1).unwrap();
+    planner.allow_short_until(1);
+    planner
+        .plan(&tree)
+        .expect("the frames after the short one are planned");
+    let path = tree.path_from_root(tree.leaves()[0]);
+    let shown: Vec<bool> = path[1..]
+        .iter()
+        .map(|&f| planner.frame_plan(f).unwrap().drone_of[2] != swarmcade::model::NO_DRONE)
+        .collect();
+    assert!(!shown[0], "the dot is short at tick 1");
+    assert!(shown[15], "the dot is shown by tick 16: {shown:?}");
+    let once_shown = shown.iter().position(|&s| s).unwrap();
+    assert!(
+        shown[once_shown..].iter().all(|&s| s),
+        "shown for good: {shown:?}"
+    );
+    // Nothing else is wrong: the only breaches are the dot's frames unshown (each a missing
+    // pixel and a tracked pixel left without its drone).
+    let branch = &tree.branches()[0];
+    let show = branch_show(
+        &tree,
+        planner.contingency_plan(),
+        branch,
+        *planner.limits(),
+        0.06,
+    )
+    .expect("every frame planned");
+    let options = VerifyOptions {
+        tracking: branch_tracking(&tree, branch),
+        ..VerifyOptions::default()
+    };
+    let counts = verify(&show, &options).counts;
+    let missing = counts.get(BreachKind::MissingPixel);
+    let unshown = shown.iter().filter(|&&s| !s).count();
+    assert_eq!(missing, unshown, "{counts:?}");
+    assert_eq!(
+        counts.total(),
+        missing + counts.get(BreachKind::TrackingLeft)
+    );
+
+    let tree = chain(true);
+    let mut planner = planner_for(&tree, 10, 1).unwrap();
+    planner.allow_short_until(1);
+    match planner.plan(&tree) {
+        Err(PlanError::Unreachable { tick: 2, .. }) => {}
+        other => panic!("the new dot at tick 2 must be served: {other:?}"),
+    }
 }
 
 /// A random small tree, its swarm and its seed, drawn as the property test draws them.

@@ -292,6 +292,7 @@ impl Spicomp {
         let parent = *path.last().expect("path ends at the parent");
         let node = tree.node(frame);
         let parent_plan = self.plan.get(parent).expect("parent planned");
+        let excused = self.carried_short(tree, frame, parent_plan);
         let mut draft = Draft {
             plan: FramePlan::holding(parent_plan.positions.clone(), node.frame.len()),
             grid: self.aux[&parent].grid.clone(),
@@ -352,11 +353,50 @@ impl Spicomp {
         // serve a pixel that reappears where it is; parked ones flow to where they are wanted.
         self.retreat_idle(parent, &mut draft, false);
         self.convey_idle(parent, &mut draft);
-        if pending.is_empty() || accept_short {
+        // Pixels already missing in the parent may stay missing: no new loss, and the frames
+        // below, with more time, bring the drones. Demanding them at once blocked every frame
+        // after a short one: hold, degrade, hold again.
+        if pending.is_empty() || accept_short || pending.iter().all(|&p| excused[p]) {
             Ok(draft)
         } else {
             Err(TrialFailure::Short(pending))
         }
+    }
+
+    /// The pixels of `frame` excused from being shown because the parent went short of them:
+    /// tracked from a missing pixel, or new but next to one (a missing sprite's other look).
+    fn carried_short(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        parent_plan: &FramePlan,
+    ) -> Vec<bool> {
+        let node = tree.node(frame);
+        let mut excused = vec![false; node.frame.len()];
+        let parent_frame = &tree
+            .node(node.parent().expect("planned frames have parents"))
+            .frame;
+        let missing: Vec<Vec3> = parent_plan
+            .unassigned_pixels()
+            .map(|p| parent_frame.pixels()[p].position)
+            .collect();
+        if missing.is_empty() {
+            return excused;
+        }
+        let mut tracked = vec![false; node.frame.len()];
+        for w in &node.tracking {
+            tracked[w.end as usize] = true;
+            excused[w.end as usize] = parent_plan.drone_of[w.start as usize] == NO_DRONE;
+        }
+        // A sprite's other look lights cells next to its old ones (a cell diagonal is two safe
+        // distances), moved on by up to a step.
+        let near = 2.0 * self.limits.safe_distance + self.limits.reach(self.step);
+        for (k, pixel) in node.frame.pixels().iter().enumerate() {
+            if !tracked[k] {
+                excused[k] = missing.iter().any(|m| m.distance(pixel.position) <= near);
+            }
+        }
+        excused
     }
 
     /// Builds the failure report for a frame that stayed short: which pixel, and the dark drone
