@@ -342,9 +342,15 @@ impl Spicomp {
             }
         }
         if !pending.is_empty() && self.params.backward_search {
-            report.dodges += self.clear_pixels(tree, frame, parent, &mut draft, &pending);
+            // First with the idle drones where they stand (one right next to the pixel is
+            // often the drone that can reach it), then with those in the way stepped aside.
             report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
             pending = open(&draft);
+            if !pending.is_empty() {
+                report.dodges += self.clear_pixels(tree, frame, parent, &mut draft, &pending);
+                report.relocations += self.relocate_hidden(tree, frame, path, &mut draft, &pending);
+                pending = open(&draft);
+            }
         }
         if !self.params.backward_search {
             report.steered += self.steer_hidden(parent, &mut draft);
