@@ -342,6 +342,38 @@ fn a_pixel_let_go_short_stays_short_only_until_a_drone_can_reach_it() {
     }
 }
 
+/// An idle dark drone standing in the display plane right next to where a pixel appears is
+/// the drone that serves it, when no other can get there in time: it is not first stepped
+/// out of the pixel's way and then left out of the candidates (every other drone here is
+/// parked over 8 m away).
+#[test]
+fn the_idle_drone_next_to_a_new_pixel_serves_it() {
+    let sprite = frame((0.0, 0.0), 2, 1, &[]);
+    let with_dot = |x: f32| {
+        let mut pixels = sprite.pixels().to_vec();
+        pixels.push(Pixel::new(Vec3::new(x, 0.0, 28.0), Rgb::new(0, 200, 255)));
+        Frame::new(pixels, 1.5).expect("valid frame")
+    };
+    let (a, b) = (24.0, 25.3); // 1.3 m apart: closer than the safe distance
+    let mut tree = FrameTree::new(with_dot(a), 0, 0.1);
+    let mut leaf = tree.root();
+    for tick in 1..=4 {
+        let f = if tick < 4 {
+            sprite.clone()
+        } else {
+            with_dot(b)
+        };
+        leaf = tree.add_child(leaf, f, rigid_tracking(2)).unwrap();
+    }
+    let mut planner = planner_for(&tree, 10, 1).unwrap();
+    let lit_at_a = planner.frame_plan(tree.root()).unwrap().drone_of[2];
+    planner
+        .plan(&tree)
+        .expect("the drone next to the new pixel serves it");
+    assert_eq!(planner.frame_plan(leaf).unwrap().drone_of[2], lit_at_a);
+    assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
+}
+
 /// A random small tree, its swarm and its seed, drawn as the property test draws them.
 fn small_case(seed: u64, depth: u32, drones: usize) -> (FrameTree, Spicomp) {
     let tree = random_tree(seed, depth, 4);

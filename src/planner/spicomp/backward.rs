@@ -107,7 +107,7 @@ impl Spicomp {
             let q = node.frame.pixels()[p].position;
             let mut options: Vec<(u32, f32)> = list
                 .into_iter()
-                .filter(|&(i, _)| draft.is_free(i as usize, &parent_positions))
+                .filter(|&(i, _)| draft.may_relocate(i as usize, &parent_positions))
                 .collect();
             let mut pushes_left = MAX_PUSHES_PER_PIXEL;
             for attempt_index in 0..candidates {
@@ -172,7 +172,7 @@ impl Spicomp {
         let parent = *path.last().expect("path ends at the parent");
         let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
         (0..self.drones)
-            .filter(|&i| draft.is_free(i, parent_positions))
+            .filter(|&i| draft.may_relocate(i, parent_positions))
             .map(|i| {
                 let j = earliest[i] as usize;
                 let plan_j = self.plan.get(path[j]).expect("path planned");

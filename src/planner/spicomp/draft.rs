@@ -36,6 +36,13 @@ impl Draft {
         blocks
     }
 
+    /// Whether drone `i` may still be relocated to a pixel: free, or only stepped aside (a
+    /// relocation replaces that move).
+    pub(super) fn may_relocate(&self, i: usize, parent_positions: &[Vec3]) -> bool {
+        self.is_free(i, parent_positions)
+            || (self.aside.get(i) && self.plan.pixel_of[i] == NO_PIXEL && !self.lost.get(i))
+    }
+
     /// Whether drone `i` is still unused in this frame (holding, dark, not tracked).
     pub(super) fn is_free(&self, i: usize, parent_positions: &[Vec3]) -> bool {
         self.plan.pixel_of[i] == NO_PIXEL
@@ -67,5 +74,6 @@ impl Draft {
         self.move_to(i, parent_positions[i], 0.0, parent_positions);
         self.hopper.set(i, false);
         self.own.set(i, false);
+        self.aside.set(i, false);
     }
 }

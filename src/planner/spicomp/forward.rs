@@ -157,6 +157,7 @@ impl Spicomp {
             if let Some(to) = chosen {
                 draft.move_to(i, to, hold as f32, &parent_plan.positions);
                 draft.own.set(i, true);
+                draft.aside.set(i, true);
             }
         }
     }

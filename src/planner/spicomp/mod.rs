@@ -163,6 +163,9 @@ struct Draft {
     /// Sprite pixels let go because a lost drone boxes in the drone in their way: shown
     /// short for this frame (reported) rather than the show holding.
     short_by_loss: FxHashSet<usize>,
+    /// Idle drones that only stepped aside this step (out of a sprite's or a pixel's way, or
+    /// back towards parking): a relocation may still take them.
+    aside: BitSet,
     /// Drones whose move this step gives way to anything it conflicts with (they stop
     /// instead): those flying on along a relocation planned in another branch, and lost drones
     /// backing out of the display.
@@ -194,6 +197,10 @@ pub struct Spicomp {
     lost: BitSet,
     /// Frames up to this tick may be planned short of pixels (after a drone loss).
     short_until: Option<u64>,
+    /// Frames up to this tick may go short on their first trial: the show has held as long
+    /// as it may, and a full first trial of a frame short of a whole wave could spend the
+    /// replan's budget before the short plan is made (the hold then outlasted its limit).
+    short_at_once_until: Option<u64>,
     /// How many more planned subtrees this call may send back for planning again.
     replans_left: u32,
     /// Relocations under way at a frame: in a child planned later, the drone flies on.
@@ -301,6 +308,7 @@ impl Spicomp {
             undo_log: Vec::new(),
             lost: BitSet::new(drones),
             short_until: None,
+            short_at_once_until: None,
             replans_left: 0,
             intents: FxHashMap::default(),
             queries: Cell::new(0),
@@ -358,6 +366,7 @@ impl Spicomp {
     /// too long). Such frames are reported; they never compromise safety.
     pub fn allow_short_until(&mut self, tick: u64) {
         self.short_until = Some(self.short_until.map_or(tick, |s| s.max(tick)));
+        self.short_at_once_until = Some(self.short_at_once_until.map_or(tick, |s| s.max(tick)));
     }
 
     /// Whether drone `d` has been lost.

@@ -388,6 +388,7 @@ impl Spicomp {
             .positions;
         let last = r.step_move(times[path.len() - 1], self.step);
         draft.move_to(i, last.to, last.delay, parent_positions);
+        draft.aside.set(i, false);
         if let Some(pixel) = pixel {
             draft.plan.assign(pixel, i);
         }

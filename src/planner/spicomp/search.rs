@@ -95,24 +95,31 @@ impl Spicomp {
         }
     }
 
-    /// The first unplanned frame in depth-first order outside the subtrees given up on.
+    /// The unplanned frame due first (the earliest tick; of those, the first in depth-first
+    /// order) outside the subtrees given up on. Depth-first alone spent a replan's budget deep
+    /// in one branch while the next frame of another branch, due at once, stayed unplanned.
     pub(super) fn next_unplanned(
         &self,
         tree: &FrameTree,
         given_up: &FxHashSet<FrameId>,
     ) -> Option<FrameId> {
+        let mut due_first: Option<(u64, FrameId)> = None;
         let mut stack = vec![tree.root()];
         while let Some(f) = stack.pop() {
             if given_up.contains(&f) {
                 continue;
             }
             if !self.plan.contains(f) {
-                return Some(f);
+                let tick = tree.node(f).tick;
+                if due_first.is_none_or(|(t, _)| tick < t) {
+                    due_first = Some((tick, f));
+                }
+                continue;
             }
             let children: Vec<FrameId> = tree.live_children(f).collect();
             stack.extend(children.into_iter().rev());
         }
-        None
+        due_first.map(|(_, f)| f)
     }
 
     /// Frames of `tree` without a plan.
@@ -124,7 +131,9 @@ impl Spicomp {
     }
 
     /// The ancestor to re-plan after `frame` failed: its parent, or higher once the parent has
-    /// been re-planned a few times; only frames planned in this call qualify.
+    /// been re-planned a few times; only frames planned in this call qualify, and never one
+    /// let go short because the show held to its longest hold (undone, and not planned again
+    /// before the budget ran out, it held the show past that limit: invaders, 10 ticks).
     pub(super) fn backtrack_target(
         &self,
         tree: &FrameTree,
@@ -135,7 +144,10 @@ impl Spicomp {
         const TRIES_PER_ANCESTOR: u32 = 3;
         let mut target = tree.node(frame).parent()?;
         loop {
-            if !planned_here.contains(&target) || target == tree.root() {
+            let last_resort = self
+                .short_at_once_until
+                .is_some_and(|t| tree.node(target).tick <= t);
+            if !planned_here.contains(&target) || target == tree.root() || last_resort {
                 return None;
             }
             if backtracked.get(&target).copied().unwrap_or(0) < TRIES_PER_ANCESTOR {
@@ -199,8 +211,10 @@ impl Spicomp {
         let may_be_short = self.short_until.is_some_and(|t| node.tick <= t)
             || (lost > 0 && working < DEGRADED_BELOW_RATIO * node.frame.len() as f32);
         for trial in 1..=self.params.trial_max {
-            // After a drone loss, a frame may go short rather than hold the show (second try on).
-            let accept_short = may_be_short && trial >= 2;
+            // After a drone loss, a frame may go short rather than hold the show (second try on;
+            // at once when the show has held to its longest hold).
+            let at_once = self.short_at_once_until.is_some_and(|t| node.tick <= t);
+            let accept_short = may_be_short && (trial >= 2 || at_once);
             report.trials += 1;
             // A trial's own set-up (the draft's copies of the swarm's state, the passes over
             // every drone) costs about a quarter of a conflict query per drone.
@@ -305,6 +319,7 @@ impl Spicomp {
             replan: Vec::new(),
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(self.drones),
+            aside: BitSet::new(self.drones),
             upcoming: Arc::clone(upcoming),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;

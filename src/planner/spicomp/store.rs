@@ -249,6 +249,7 @@ mod tests {
             replan: Vec::new(),
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(n),
+            aside: BitSet::new(n),
             upcoming: Arc::new(Upcoming {
                 grid: SpatialHash::new(1.0),
                 positions: Vec::new(),
