@@ -39,8 +39,9 @@ impl Draft {
     /// Whether drone `i` may still be relocated to a pixel: free, or only stepped aside (a
     /// relocation replaces that move).
     pub(super) fn may_relocate(&self, i: usize, parent_positions: &[Vec3]) -> bool {
-        self.is_free(i, parent_positions)
-            || (self.aside.get(i) && self.plan.pixel_of[i] == NO_PIXEL && !self.lost.get(i))
+        self.plan.pixel_of[i] == NO_PIXEL
+            && (self.plan.positions[i] == parent_positions[i] || self.aside.get(i))
+            && !self.lost.get(i)
     }
 
     /// Whether drone `i` is still unused in this frame (holding, dark, not tracked).

@@ -369,6 +369,12 @@ impl Spicomp {
         self.short_at_once_until = Some(self.short_at_once_until.map_or(tick, |s| s.max(tick)));
     }
 
+    /// Whether a frame of `tick` is among those let go short because the show has held to its
+    /// longest hold (see [`Spicomp::allow_short_until`]).
+    fn held_to_the_limit(&self, tick: u64) -> bool {
+        self.short_at_once_until.is_some_and(|t| tick <= t)
+    }
+
     /// Whether drone `d` has been lost.
     pub fn is_lost(&self, d: u32) -> bool {
         (d as usize) < self.drones && self.lost.get(d as usize)

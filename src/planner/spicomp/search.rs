@@ -144,10 +144,10 @@ impl Spicomp {
         const TRIES_PER_ANCESTOR: u32 = 3;
         let mut target = tree.node(frame).parent()?;
         loop {
-            let last_resort = self
-                .short_at_once_until
-                .is_some_and(|t| tree.node(target).tick <= t);
-            if !planned_here.contains(&target) || target == tree.root() || last_resort {
+            if !planned_here.contains(&target)
+                || target == tree.root()
+                || self.held_to_the_limit(tree.node(target).tick)
+            {
                 return None;
             }
             if backtracked.get(&target).copied().unwrap_or(0) < TRIES_PER_ANCESTOR {
@@ -191,9 +191,10 @@ impl Spicomp {
             });
         }
         let path = tree.path_from_root(parent);
-        // The same for every trial, so built once: what is coming below, and where this
-        // frame's pixels are.
+        // The same for every trial, so built once: what is coming below, where this frame's
+        // pixels are, and which of them the parent's shortfall excuses.
         let upcoming = Arc::new(self.upcoming_hops(tree, frame));
+        let excused = self.carried_short(tree, frame);
         let pixel_grid = Arc::new({
             let mut g = SpatialHash::new(self.clearance());
             for (i, p) in node.frame.pixels().iter().enumerate() {
@@ -210,10 +211,10 @@ impl Spicomp {
         let working = (self.drones - lost) as f32;
         let may_be_short = self.short_until.is_some_and(|t| node.tick <= t)
             || (lost > 0 && working < DEGRADED_BELOW_RATIO * node.frame.len() as f32);
+        let at_once = self.held_to_the_limit(node.tick);
         for trial in 1..=self.params.trial_max {
             // After a drone loss, a frame may go short rather than hold the show (second try on;
             // at once when the show has held to its longest hold).
-            let at_once = self.short_at_once_until.is_some_and(|t| node.tick <= t);
             let accept_short = may_be_short && (trial >= 2 || at_once);
             report.trials += 1;
             // A trial's own set-up (the draft's copies of the swarm's state, the passes over
@@ -232,7 +233,7 @@ impl Spicomp {
                 &path,
                 report,
                 accept_short,
-                (&upcoming, &pixel_grid),
+                (&upcoming, &pixel_grid, &excused),
             ) {
                 Ok(draft) => {
                     let unserved: Vec<Vec3> = draft
@@ -301,12 +302,11 @@ impl Spicomp {
         path: &[FrameId],
         report: &mut PlanReport,
         accept_short: bool,
-        (upcoming, pixel_grid): (&Arc<Upcoming>, &Arc<SpatialHash>),
+        (upcoming, pixel_grid, excused): (&Arc<Upcoming>, &Arc<SpatialHash>, &[bool]),
     ) -> Result<Draft, TrialFailure> {
         let parent = *path.last().expect("path ends at the parent");
         let node = tree.node(frame);
         let parent_plan = self.plan.get(parent).expect("parent planned");
-        let excused = self.carried_short(tree, frame, parent_plan);
         let mut draft = Draft {
             plan: FramePlan::holding(parent_plan.positions.clone(), node.frame.len()),
             grid: self.aux[&parent].grid.clone(),
@@ -386,17 +386,12 @@ impl Spicomp {
 
     /// The pixels of `frame` excused from being shown because the parent went short of them:
     /// tracked from a missing pixel, or new but next to one (a missing sprite's other look).
-    fn carried_short(
-        &self,
-        tree: &FrameTree,
-        frame: FrameId,
-        parent_plan: &FramePlan,
-    ) -> Vec<bool> {
+    fn carried_short(&self, tree: &FrameTree, frame: FrameId) -> Vec<bool> {
         let node = tree.node(frame);
         let mut excused = vec![false; node.frame.len()];
-        let parent_frame = &tree
-            .node(node.parent().expect("planned frames have parents"))
-            .frame;
+        let parent = node.parent().expect("planned frames have parents");
+        let parent_frame = &tree.node(parent).frame;
+        let parent_plan = self.plan.get(parent).expect("parent planned");
         let missing: Vec<Vec3> = parent_plan
             .unassigned_pixels()
             .map(|p| parent_frame.pixels()[p].position)
