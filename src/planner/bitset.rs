@@ -49,6 +49,13 @@ impl BitSet {
         }
     }
 
+    /// Clears every bit set in `other`.
+    pub(crate) fn difference_with(&mut self, other: &BitSet) {
+        for (a, b) in self.words.iter_mut().zip(&other.words) {
+            *a &= !b;
+        }
+    }
+
     pub(crate) fn words(&self) -> &[u64] {
         &self.words
     }

@@ -374,6 +374,40 @@ fn the_idle_drone_next_to_a_new_pixel_serves_it() {
     assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
 }
 
+/// A dark drone that backs away from the pixel it has just left, out of a sprite's way, is
+/// still the drone for that pixel when it lights again a tick later: the frame tree did not
+/// show it coming when the drone started back, and no parked drone is near enough.
+#[test]
+fn a_drone_backing_away_from_a_pixel_comes_back_for_it() {
+    let sprite = frame((0.0, 0.0), 2, 1, &[]);
+    let with_dot = frame((0.0, 0.0), 2, 1, &[(2, 0)]);
+    let mut tree = FrameTree::new(with_dot.clone(), 0, 0.1);
+    let mut gone = tree.root();
+    for _ in 0..2 {
+        gone = tree
+            .add_child(gone, sprite.clone(), rigid_tracking(2))
+            .unwrap();
+    }
+    let mut planner = planner_for(&tree, 10, 1).unwrap();
+    let dot_drone = planner.frame_plan(tree.root()).unwrap().drone_of[2] as usize;
+    planner.plan(&tree).expect("the dot goes dark");
+    let at_dot = planner.frame_plan(tree.root()).unwrap().positions[dot_drone];
+    let backed = planner.frame_plan(gone).unwrap().positions[dot_drone];
+    assert!(
+        backed.distance(at_dot) > 1.0,
+        "the dark drone backs away from the sprite (the case this test is about)"
+    );
+    let back = tree.add_child(gone, with_dot, rigid_tracking(2)).unwrap();
+    planner
+        .plan(&tree)
+        .expect("the drone that backed away comes back for the dot");
+    assert_eq!(
+        planner.frame_plan(back).unwrap().drone_of[2],
+        dot_drone as u32
+    );
+    assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
+}
+
 /// A random small tree, its swarm and its seed, drawn as the property test draws them.
 fn small_case(seed: u64, depth: u32, drones: usize) -> (FrameTree, Spicomp) {
     let tree = random_tree(seed, depth, 4);

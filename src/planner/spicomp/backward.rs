@@ -30,7 +30,10 @@ impl Spicomp {
         for j in (0..path.len()).rev() {
             let f = path[j];
             let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
+            // On the branch a move that serves no pixel may be rewritten; off it, not (the
+            // subtrees hanging off must find the drone standing idle).
             let mut busy = self.aux[&f].own.clone();
+            busy.difference_with(&self.aux[&f].loose);
             for c in tree.live_children(f) {
                 if c != next_on_path
                     && let Some(aux) = self.aux.get(&c)

@@ -243,6 +243,7 @@ impl Spicomp {
                         None => {
                             draft.move_to(wi, to, delay as f32, &parent_plan.positions);
                             draft.own.set(wi, true);
+                            draft.loose.set(wi, true);
                             return true;
                         }
                         Some(hit) if blocker.is_none() && Some(hit) != threat => {

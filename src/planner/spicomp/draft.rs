@@ -76,5 +76,6 @@ impl Draft {
         self.hopper.set(i, false);
         self.own.set(i, false);
         self.aside.set(i, false);
+        self.loose.set(i, false);
     }
 }

@@ -158,6 +158,7 @@ impl Spicomp {
                 draft.move_to(i, to, hold as f32, &parent_plan.positions);
                 draft.own.set(i, true);
                 draft.aside.set(i, true);
+                draft.loose.set(i, true);
             }
         }
     }

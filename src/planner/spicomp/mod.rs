@@ -77,6 +77,11 @@ struct FrameAux {
     own: BitSet,
     /// Drones active anywhere in this frame's planned subtree (including itself).
     subtree: BitSet,
+    /// Active drones whose move into this frame serves no pixel (see [`Draft::loose`]): on
+    /// the branch, a relocation may still rewrite it. Counted busy, such a drone was lost to
+    /// the pixel it had just left: a dark drone backing out of a pit in the jumper's floor
+    /// could not come back when the floor lit there again a second later.
+    loose: BitSet,
 }
 
 /// One logged change to a committed frame, undone when a trial fails.
@@ -98,8 +103,14 @@ enum Undo {
         drone: u32,
         was: bool,
     },
+    Loose {
+        frame: FrameId,
+        drone: u32,
+    },
     /// An intent added to a frame.
-    Intent { frame: FrameId },
+    Intent {
+        frame: FrameId,
+    },
 }
 
 /// How far below a frame the planner looks for pixels that pre-positioned drones wait for.
@@ -166,6 +177,9 @@ struct Draft {
     /// Idle drones that only stepped aside this step (out of a sprite's or a pixel's way, or
     /// back towards parking): a relocation may still take them.
     aside: BitSet,
+    /// Dark drones whose move this step serves no pixel (back towards parking, out of a
+    /// sprite's way, along the conveyor): kept in [`FrameAux::loose`] once committed.
+    loose: BitSet,
     /// Drones whose move this step gives way to anything it conflicts with (they stop
     /// instead): those flying on along a relocation planned in another branch, and lost drones
     /// backing out of the display.
@@ -419,6 +433,7 @@ impl Spicomp {
             grid,
             subtree: own.clone(),
             own,
+            loose: BitSet::new(self.drones),
         }
     }
 

@@ -389,6 +389,7 @@ impl Spicomp {
         let last = r.step_move(times[path.len() - 1], self.step);
         draft.move_to(i, last.to, last.delay, parent_positions);
         draft.aside.set(i, false);
+        draft.loose.set(i, false);
         if let Some(pixel) = pixel {
             draft.plan.assign(pixel, i);
         }

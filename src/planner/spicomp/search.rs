@@ -320,6 +320,7 @@ impl Spicomp {
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(self.drones),
             aside: BitSet::new(self.drones),
+            loose: BitSet::new(self.drones),
             upcoming: Arc::clone(upcoming),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;

@@ -31,10 +31,15 @@ impl Spicomp {
         });
     }
 
-    /// Marks a drone active at `frame`, and in the subtrees of all its ancestors.
+    /// Marks a drone active at `frame` (its move there now serves a pixel), and in the
+    /// subtrees of all its ancestors.
     pub(super) fn mark_active(&mut self, tree: &FrameTree, frame: FrameId, drone: u32) {
         let i = drone as usize;
         let aux = self.aux.get_mut(&frame).expect("aux");
+        if aux.loose.get(i) {
+            aux.loose.set(i, false);
+            self.undo_log.push(Undo::Loose { frame, drone });
+        }
         if !aux.own.get(i) {
             aux.own.set(i, true);
             self.undo_log.push(Undo::Own {
@@ -89,6 +94,12 @@ impl Spicomp {
                     .expect("aux")
                     .subtree
                     .set(drone as usize, was),
+                Undo::Loose { frame, drone } => self
+                    .aux
+                    .get_mut(&frame)
+                    .expect("aux")
+                    .loose
+                    .set(drone as usize, true),
                 Undo::Intent { frame } => {
                     if let Some(list) = self.intents.get_mut(&frame) {
                         list.pop();
@@ -157,12 +168,17 @@ impl Spicomp {
                 .subtree
                 .union_with(&draft.own);
         }
+        let mut loose = draft.loose;
+        for i in draft.plan.drone_of.iter().filter(|&&d| d != NO_DRONE) {
+            loose.set(*i as usize, false);
+        }
         self.aux.insert(
             frame,
             FrameAux {
                 grid: draft.grid,
                 subtree: draft.own.clone(),
                 own: draft.own,
+                loose,
             },
         );
         self.plan.insert(frame, draft.plan);
@@ -250,6 +266,7 @@ mod tests {
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(n),
             aside: BitSet::new(n),
+            loose: BitSet::new(n),
             upcoming: Arc::new(Upcoming {
                 grid: SpatialHash::new(1.0),
                 positions: Vec::new(),

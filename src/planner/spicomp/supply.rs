@@ -346,6 +346,7 @@ impl Spicomp {
             if let Some(to) = chosen {
                 draft.move_to(i, to, 0.0, positions);
                 draft.own.set(i, true);
+                draft.loose.set(i, true);
                 moved += 1;
                 if parked {
                     *leaving.entry(here).or_default() += 1.0;
