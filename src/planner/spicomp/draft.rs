@@ -36,8 +36,8 @@ impl Draft {
         blocks
     }
 
-    /// Whether drone `i` may still be relocated to a pixel: free, or only stepped aside (a
-    /// relocation replaces that move).
+    /// Whether drone `i` may still be relocated to a pixel: free, or only backed away from a
+    /// sprite (see [`Draft::aside`]; a relocation replaces that move).
     pub(super) fn may_relocate(&self, i: usize, parent_positions: &[Vec3]) -> bool {
         self.plan.pixel_of[i] == NO_PIXEL
             && (self.plan.positions[i] == parent_positions[i] || self.aside.get(i))

@@ -174,8 +174,9 @@ struct Draft {
     /// Sprite pixels let go because a lost drone boxes in the drone in their way: shown
     /// short for this frame (reported) rather than the show holding.
     short_by_loss: FxHashSet<usize>,
-    /// Idle drones that only stepped aside this step (out of a sprite's or a pixel's way, or
-    /// back towards parking): a relocation may still take them.
+    /// Idle drones that only backed away this step from a tracked sprite (towards parking,
+    /// sideways where straight back was taken): a relocation may still take them. (A drone
+    /// dodged out of a move's way is not among them; it is only [`Draft::loose`].)
     aside: BitSet,
     /// Dark drones whose move this step serves no pixel (back towards parking, out of a
     /// sprite's way, along the conveyor): kept in [`FrameAux::loose`] once committed.
