@@ -7,13 +7,34 @@ use smallvec::SmallVec;
 /// every trial.
 type Ids = SmallVec<[u32; 4]>;
 
+/// A grid cell's integer coordinates.
+pub type Cell = (i32, i32, i32);
+
+/// A box of grid cells, both corners included.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct CellRange {
+    /// The corner with the smallest coordinates.
+    pub lo: Cell,
+    /// The corner with the largest coordinates.
+    pub hi: Cell,
+}
+
+impl CellRange {
+    /// Whether `cell` lies in the box.
+    pub fn contains(&self, cell: Cell) -> bool {
+        (self.lo.0..=self.hi.0).contains(&cell.0)
+            && (self.lo.1..=self.hi.1).contains(&cell.1)
+            && (self.lo.2..=self.hi.2).contains(&cell.2)
+    }
+}
+
 /// A uniform grid over 3D space mapping cells to small id lists: the broad phase for
 /// neighbour queries. Insert and remove are O(1) on average; a query visits the cells overlapping
 /// the query box, so with cells about the query radius in size it costs O(neighbours).
 #[derive(Clone, Debug)]
 pub struct SpatialHash {
     cell: f32,
-    cells: FxHashMap<(i32, i32, i32), Ids>,
+    cells: FxHashMap<Cell, Ids>,
 }
 
 impl SpatialHash {
@@ -30,20 +51,29 @@ impl SpatialHash {
         self.cell
     }
 
-    fn key(&self, p: Vec3) -> (i32, i32, i32) {
+    /// The cell holding `p`.
+    pub fn cell_of(&self, p: Vec3) -> Cell {
         let c = (p / self.cell).floor();
         (c.x as i32, c.y as i32, c.z as i32)
     }
 
+    /// The cells a query of the box `[lo - r, hi + r]` visits (see [`SpatialHash::for_each_in_box`]).
+    pub fn cells_in_box(&self, lo: Vec3, hi: Vec3, r: f32) -> CellRange {
+        CellRange {
+            lo: self.cell_of(lo - Vec3::splat(r)),
+            hi: self.cell_of(hi + Vec3::splat(r)),
+        }
+    }
+
     /// Adds `id` at `p`.
     pub fn insert(&mut self, p: Vec3, id: u32) {
-        let key = self.key(p);
+        let key = self.cell_of(p);
         self.cells.entry(key).or_default().push(id);
     }
 
     /// Removes `id` that was inserted at `p`; returns whether it was found.
     pub fn remove(&mut self, p: Vec3, id: u32) -> bool {
-        let key = self.key(p);
+        let key = self.cell_of(p);
         if let Some(ids) = self.cells.get_mut(&key)
             && let Some(i) = ids.iter().position(|&x| x == id)
         {
@@ -59,8 +89,10 @@ impl SpatialHash {
     /// Calls `f` for every id in a cell overlapping the box `[lo - r, hi + r]` (a superset of the
     /// ids within `r` of the box; callers check exact distances).
     pub fn for_each_in_box(&self, lo: Vec3, hi: Vec3, r: f32, mut f: impl FnMut(u32)) {
-        let (x0, y0, z0) = self.key(lo - Vec3::splat(r));
-        let (x1, y1, z1) = self.key(hi + Vec3::splat(r));
+        let CellRange {
+            lo: (x0, y0, z0),
+            hi: (x1, y1, z1),
+        } = self.cells_in_box(lo, hi, r);
         for x in x0..=x1 {
             for y in y0..=y1 {
                 for z in z0..=z1 {

@@ -8,7 +8,7 @@ mod limits;
 mod separation;
 mod trajectory;
 
-pub use grid::SpatialHash;
+pub use grid::{Cell, CellRange, SpatialHash};
 pub use limits::Limits;
 pub use separation::{DelayedMove, closest_approach, min_distance_delayed, min_distance_paths};
 pub use trajectory::{Trajectory, TrajectoryError, Waypoint};

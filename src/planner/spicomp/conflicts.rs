@@ -3,7 +3,6 @@
 //! and the single-drone conflict query every check goes through.
 
 use super::*;
-use rayon::prelude::*;
 
 impl Spicomp {
     /// Finds conflicts among the drones that move in the draft's step and repairs them:
@@ -118,43 +117,6 @@ impl Spicomp {
                 by: b,
             }),
         }
-    }
-
-    /// All pairs (a, b, distance) closer than the clearance during the draft's step, where at
-    /// least one of the two moves, in the order of the first drone. Large swarms are checked
-    /// in chunks on every core (each mover's neighbourhood is read-only here), joined in order,
-    /// so the result does not depend on the threads.
-    pub(super) fn draft_conflicts(
-        &self,
-        parent_plan: &FramePlan,
-        draft: &Draft,
-    ) -> Vec<(u32, u32, f32)> {
-        let sweep = ConflictSweep {
-            step: self.step as f32,
-            clearance: self.clearance(),
-            radius: self.query_radius(),
-            parent_positions: &parent_plan.positions,
-            draft,
-        };
-        if self.drones < PARALLEL_CONFLICTS_FROM {
-            let mut out = Vec::new();
-            sweep.run(0..self.drones, &mut out);
-            return out;
-        }
-        let drones = self.drones;
-        let chunks = drones.div_ceil(CONFLICT_CHUNK);
-        let found: Vec<Vec<(u32, u32, f32)>> = (0..chunks)
-            .into_par_iter()
-            .map(|c| {
-                let mut out = Vec::new();
-                sweep.run(
-                    c * CONFLICT_CHUNK..drones.min((c + 1) * CONFLICT_CHUNK),
-                    &mut out,
-                );
-                out
-            })
-            .collect();
-        found.concat()
     }
 
     /// Moves idle drone `w` out of the way of `threat` within one step, if a safe place exists.
@@ -331,63 +293,5 @@ impl Spicomp {
             }
         });
         hit
-    }
-}
-
-/// Swarms from this size have [`Spicomp::draft_conflicts`] sweep on the thread pool; a smaller
-/// sweep takes less time than handing it to the pool...
-const PARALLEL_CONFLICTS_FROM: usize = 2048;
-/// ... in chunks of this many drones.
-const CONFLICT_CHUNK: usize = 512;
-
-/// What [`Spicomp::draft_conflicts`] reads, shareable between threads.
-struct ConflictSweep<'a> {
-    step: f32,
-    clearance: f32,
-    radius: f32,
-    parent_positions: &'a [Vec3],
-    draft: &'a Draft,
-}
-
-impl ConflictSweep<'_> {
-    /// The conflicts of the movers among `drones`, appended to `out` in drone order.
-    fn run(&self, drones: std::ops::Range<usize>, out: &mut Vec<(u32, u32, f32)>) {
-        let (draft, positions) = (self.draft, &self.draft.plan.positions);
-        for i in drones {
-            let (from, to) = (self.parent_positions[i], positions[i]);
-            if from == to {
-                continue;
-            }
-            let mi = DelayedMove {
-                from,
-                to,
-                delay: draft.plan.depart[i],
-            };
-            draft.grid.for_each_near(to, self.radius, |j| {
-                let j = j as usize;
-                if j == i {
-                    return;
-                }
-                let mj = DelayedMove {
-                    from: self.parent_positions[j],
-                    to: positions[j],
-                    delay: draft.plan.depart[j],
-                };
-                let j_moves = mj.from != mj.to;
-                if j_moves && j < i {
-                    return; // the pair is seen from j's side
-                }
-                if draft.tracked.get(i) && draft.tracked.get(j) && same_motion(&mi, &mj) {
-                    return; // one sprite moving rigidly: distances stay as in the frame
-                }
-                if surely_clear(&mi, &mj, self.clearance) {
-                    return;
-                }
-                let d = min_distance_delayed(&mi, &mj, self.step);
-                if d < self.clearance {
-                    out.push((i as u32, j as u32, d));
-                }
-            });
-        }
     }
 }

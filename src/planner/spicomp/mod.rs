@@ -42,6 +42,9 @@ mod pathfind;
 mod search;
 mod store;
 mod supply;
+mod sweep;
+
+use sweep::SweepMemo;
 
 /// What one call of [`Spicomp::plan`] did.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -154,6 +157,7 @@ enum TrialFailure {
 }
 
 /// A frame being planned: its formation, assignment and broad phase, before it is committed.
+#[derive(Clone)]
 struct Draft {
     plan: FramePlan,
     grid: SpatialHash,
@@ -188,6 +192,8 @@ struct Draft {
     /// Where the frames just below this one need fresh drones (pixels no drone carries in):
     /// an idle drone waiting there, pre-positioned, stays.
     upcoming: Arc<Upcoming>,
+    /// What the last conflict sweep of this draft saw, so the next checks only what changed.
+    sweep: SweepMemo,
 }
 
 /// Positions of pixels coming up that need fresh drones, with their broad phase.

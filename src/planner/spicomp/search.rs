@@ -191,17 +191,18 @@ impl Spicomp {
             });
         }
         let path = tree.path_from_root(parent);
-        // The same for every trial, so built once: what is coming below, where this frame's
-        // pixels are, and which of them the parent's shortfall excuses.
-        let upcoming = Arc::new(self.upcoming_hops(tree, frame));
-        let excused = self.carried_short(tree, frame);
-        let pixel_grid = Arc::new({
-            let mut g = SpatialHash::new(self.clearance());
-            for (i, p) in node.frame.pixels().iter().enumerate() {
-                g.insert(p.position, i as u32);
-            }
-            g
-        });
+        let trial_setup = TrialSetup {
+            upcoming: Arc::new(self.upcoming_hops(tree, frame)),
+            excused: self.carried_short(tree, frame),
+            pixel_grid: Arc::new({
+                let mut g = SpatialHash::new(self.clearance());
+                for (i, p) in node.frame.pixels().iter().enumerate() {
+                    g.insert(p.position, i as u32);
+                }
+                g
+            }),
+        };
+        let mut opening = None;
         let mut last_short = Vec::new();
         let mut repeats = 0;
         let mut last_boxed = None;
@@ -233,7 +234,8 @@ impl Spicomp {
                 &path,
                 report,
                 accept_short,
-                (&upcoming, &pixel_grid, &excused),
+                &trial_setup,
+                &mut opening,
             ) {
                 Ok(draft) => {
                     let unserved: Vec<Vec3> = draft
@@ -295,16 +297,16 @@ impl Spicomp {
         }
     }
 
-    pub(super) fn try_frame(
-        &mut self,
+    /// The opening of every trial of `frame`: the tracked pixels on their drones, lost drones
+    /// backing out, relocations under way flying on, idle drones backing away from sprites.
+    /// None of it samples, so it is the same for every trial.
+    fn open_draft(
+        &self,
         tree: &FrameTree,
         frame: FrameId,
-        path: &[FrameId],
-        report: &mut PlanReport,
-        accept_short: bool,
-        (upcoming, pixel_grid, excused): (&Arc<Upcoming>, &Arc<SpatialHash>, &[bool]),
+        parent: FrameId,
+        (upcoming, pixel_grid): (&Arc<Upcoming>, &Arc<SpatialHash>),
     ) -> Result<Draft, TrialFailure> {
-        let parent = *path.last().expect("path ends at the parent");
         let node = tree.node(frame);
         let parent_plan = self.plan.get(parent).expect("parent planned");
         let mut draft = Draft {
@@ -322,11 +324,45 @@ impl Spicomp {
             aside: BitSet::new(self.drones),
             loose: BitSet::new(self.drones),
             upcoming: Arc::clone(upcoming),
+            sweep: SweepMemo::default(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
         self.back_out_lost(&parent_plan.positions, &mut draft);
         self.continue_relocations(tree, parent, &mut draft);
         self.retreat_idle(parent, &mut draft, true);
+        // Swept once here, so each trial's own sweeps check only what it changed.
+        self.draft_conflicts(parent_plan, &mut draft);
+        Ok(draft)
+    }
+
+    pub(super) fn try_frame(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        report: &mut PlanReport,
+        accept_short: bool,
+        trial: &TrialSetup,
+        opening: &mut Option<Opening>,
+    ) -> Result<Draft, TrialFailure> {
+        let parent = *path.last().expect("path ends at the parent");
+        let mut draft = match opening {
+            Some(opening) => {
+                self.queries.set(self.queries.get() + opening.queries);
+                opening.draft.clone()
+            }
+            None => {
+                let before = self.queries.get();
+                let draft =
+                    self.open_draft(tree, frame, parent, (&trial.upcoming, &trial.pixel_grid))?;
+                *opening = Some(Opening {
+                    draft: draft.clone(),
+                    queries: self.queries.get() - before,
+                });
+                draft
+            }
+        };
+        let excused = &trial.excused[..];
         // Pixels a lost drone hovers on cannot be shown by any other drone: they go short (and
         // are reported) instead of the show holding for ever on a frame that never changes.
         let blocked = self.blocked_by_lost(&draft);
@@ -469,4 +505,20 @@ impl Spicomp {
             trials: self.params.trial_max,
         }
     }
+}
+
+/// What every trial of a frame reads and none changes: what is coming below, where the
+/// frame's pixels are, and which of them the parent's shortfall excuses.
+pub(super) struct TrialSetup {
+    upcoming: Arc<Upcoming>,
+    pixel_grid: Arc<SpatialHash>,
+    excused: Vec<bool>,
+}
+
+/// A frame's trials all open the same way ([`Spicomp::open_draft`]): the first builds the
+/// opening, the others start from a copy of it.
+pub(super) struct Opening {
+    draft: Draft,
+    /// The conflict queries the opening made, charged to every trial as if made again.
+    queries: u64,
 }

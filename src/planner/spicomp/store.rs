@@ -188,6 +188,7 @@ impl Spicomp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use super::super::sweep::Conflict;
     use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
 
     /// A chain root → f1 → f2 of one pixel standing still, shown by drone 0; drone 1 parked
@@ -271,6 +272,7 @@ mod tests {
                 grid: SpatialHash::new(1.0),
                 positions: Vec::new(),
             }),
+            sweep: SweepMemo::default(),
         }
     }
 
@@ -311,5 +313,54 @@ mod tests {
             "ending 1 m from the lit drone"
         );
         assert!(!safe(Vec3::new(0.0, -3.0, 20.0)), "straight through it");
+    }
+
+    #[test]
+    fn a_sweep_after_a_repair_finds_what_a_full_sweep_finds() {
+        // One lit pixel, and a 6 × 6 lattice of dark drones 2 m apart behind it.
+        let lit = Vec3::new(0.0, 0.0, 20.0);
+        let frame = || Frame::new(vec![Pixel::new(lit, Rgb::WHITE)], 1.5).unwrap();
+        let tree = FrameTree::new(frame(), 0, 0.1);
+        let mut positions = vec![lit];
+        positions.extend(
+            (0..36).map(|k| Vec3::new((k % 6) as f32 * 2.0, 5.0, 20.0 + (k / 6) as f32 * 2.0)),
+        );
+        let mut root_plan = FramePlan::holding(positions.clone(), 1);
+        root_plan.assign(0, 0);
+        let root = tree.root();
+        let planner = Spicomp::new(
+            &tree,
+            root_plan,
+            Limits::default(),
+            PlannerParams::default(),
+        );
+        let parent = planner.plan.get(root).unwrap().clone();
+        let mut draft = draft_after(&planner, root);
+        let pairs = |found: Vec<Conflict>| found.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>();
+        let step_right = |d: usize| positions[d] + Vec3::X * 0.7;
+        // Drone 1 steps 0.7 m towards drone 2, 2 m away.
+        draft.move_to(1, step_right(1), 0.0, &positions);
+        assert_eq!(
+            pairs(planner.draft_conflicts(&parent, &mut draft)),
+            [(1, 2)]
+        );
+        // Repaired (back in its place), while drone 14 steps towards drone 15.
+        draft.move_to(1, positions[1], 0.0, &positions);
+        draft.move_to(14, step_right(14), 0.0, &positions);
+        let after_repair = pairs(planner.draft_conflicts(&parent, &mut draft));
+        assert_eq!(after_repair, [(14, 15)]);
+        // Drone 20 backs away, clear of everything; then its neighbour 21 steps towards it:
+        // the pair is drone 20's to report, though only 21 changed.
+        draft.move_to(20, positions[20] - Vec3::Y * 0.7, 0.0, &positions);
+        assert_eq!(
+            pairs(planner.draft_conflicts(&parent, &mut draft)),
+            [(14, 15)]
+        );
+        draft.move_to(21, positions[21] - Vec3::X * 0.7, 0.0, &positions);
+        let found = pairs(planner.draft_conflicts(&parent, &mut draft));
+        assert_eq!(found, [(14, 15), (20, 21)]);
+        let mut fresh = draft.clone();
+        fresh.sweep = SweepMemo::default();
+        assert_eq!(pairs(planner.draft_conflicts(&parent, &mut fresh)), found);
     }
 }
