@@ -80,19 +80,14 @@ impl Spicomp {
             .clone();
         let free = self.free_states(path, &times, &earliest, draft, t_frame);
         let node = tree.node(frame);
+        let targets: Vec<Vec3> = pixels
+            .iter()
+            .map(|&p| node.frame.pixels()[p].position)
+            .collect();
         let mut lists: Vec<(usize, Vec<(u32, f32)>)> = pixels
             .iter()
-            .map(|&p| {
-                let q = node.frame.pixels()[p].position;
-                let list = free
-                    .iter()
-                    .filter_map(|&(i, at, ready)| {
-                        let d = at.distance(q);
-                        ((d as f64) <= vmax * (t_frame - ready)).then_some((i, d))
-                    })
-                    .collect();
-                (p, list)
-            })
+            .copied()
+            .zip(reachable_from(&free, &targets, t_frame, vmax))
             .collect();
         lists.sort_by_key(|(p, list)| (list.len(), *p));
         // A burst of pixels (a new wave, a whole sprite) shares the budget: fewer candidate
@@ -266,5 +261,83 @@ impl Spicomp {
             }
             None => false,
         }
+    }
+}
+
+/// Pixels to serve from which the free drones are first put in a broad phase; for fewer, a
+/// scan of every free drone per pixel is cheaper.
+const INDEXED_FROM_PIXELS: usize = 16;
+
+/// For each target, the free drones (drone, where it is, from when it may move) that can get
+/// there by `t_frame` at `vmax`, with their distances, in drone order.
+fn reachable_from(
+    free: &[(u32, Vec3, f64)],
+    targets: &[Vec3],
+    t_frame: f64,
+    vmax: f64,
+) -> Vec<Vec<(u32, f32)>> {
+    let reaches = |&(i, at, ready): &(u32, Vec3, f64), q: Vec3| {
+        let d = at.distance(q);
+        ((d as f64) <= vmax * (t_frame - ready)).then_some((i, d))
+    };
+    let earliest_ready = free.iter().map(|f| f.2).fold(f64::INFINITY, f64::min);
+    let farthest = (vmax * (t_frame - earliest_ready)) as f32;
+    if targets.len() < INDEXED_FROM_PIXELS || farthest.is_nan() || farthest <= 0.0 {
+        return targets
+            .iter()
+            .map(|&q| free.iter().filter_map(|f| reaches(f, q)).collect())
+            .collect();
+    }
+    let mut grid = SpatialHash::new(farthest);
+    for (k, f) in free.iter().enumerate() {
+        grid.insert(f.1, k as u32);
+    }
+    targets
+        .iter()
+        .map(|&q| {
+            let mut near = Vec::new();
+            grid.for_each_near(q, farthest, |k| near.push(k));
+            near.sort_unstable();
+            near.iter()
+                .filter_map(|&k| reaches(&free[k as usize], q))
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_broad_phase_finds_the_drones_a_scan_finds_in_the_same_order() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let free: Vec<(u32, Vec3, f64)> = (0..500)
+            .map(|i| {
+                let at = Vec3::new(
+                    rng.random_range(-40.0..40.0),
+                    0.0,
+                    rng.random_range(0.0..40.0),
+                );
+                (i * 3, at, rng.random_range(0.0..1.0))
+            })
+            .collect();
+        let targets: Vec<Vec3> = (0..INDEXED_FROM_PIXELS + 4)
+            .map(|_| {
+                Vec3::new(
+                    rng.random_range(-40.0..40.0),
+                    0.0,
+                    rng.random_range(0.0..40.0),
+                )
+            })
+            .collect();
+        let indexed = reachable_from(&free, &targets, 1.2, 8.0);
+        for (q, found) in targets.iter().zip(&indexed) {
+            assert_eq!(found, &reachable_from(&free, &[*q], 1.2, 8.0)[0]);
+        }
+        assert!(
+            indexed.iter().any(|found| found.len() > 1),
+            "some targets have several drones in reach"
+        );
     }
 }

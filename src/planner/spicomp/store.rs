@@ -187,8 +187,8 @@ impl Spicomp {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::sweep::Conflict;
+    use super::*;
     use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
 
     /// A chain root → f1 → f2 of one pixel standing still, shown by drone 0; drone 1 parked
