@@ -104,6 +104,23 @@ impl SpatialHash {
         }
     }
 
+    /// Whether `pred` holds for some id in a cell within `r` of `p`; stops at the first.
+    pub fn any_near(&self, p: Vec3, r: f32, mut pred: impl FnMut(u32) -> bool) -> bool {
+        let CellRange {
+            lo: (x0, y0, z0),
+            hi: (x1, y1, z1),
+        } = self.cells_in_box(p, p, r);
+        (x0..=x1).any(|x| {
+            (y0..=y1).any(|y| {
+                (z0..=z1).any(|z| {
+                    self.cells
+                        .get(&(x, y, z))
+                        .is_some_and(|ids| ids.iter().any(|&id| pred(id)))
+                })
+            })
+        })
+    }
+
     /// Calls `f` for every id in a cell within `r` of `p` (a superset of the ids within `r`).
     pub fn for_each_near(&self, p: Vec3, r: f32, f: impl FnMut(u32)) {
         self.for_each_in_box(p, p, r, f);
@@ -136,5 +153,25 @@ mod tests {
         assert_eq!(found, vec![1, 2]);
         assert!(g.remove(Vec3::new(1.01, 0.0, 0.0), 2));
         assert_eq!(g.len(), 2);
+    }
+
+    #[test]
+    fn any_near_stops_at_the_first_id_that_answers() {
+        let mut g = SpatialHash::new(1.0);
+        for id in 0..5 {
+            g.insert(Vec3::new(id as f32 * 0.1, 0.0, 0.0), id);
+        }
+        g.insert(Vec3::new(9.0, 0.0, 0.0), 9);
+        let mut asked = 0;
+        assert!(g.any_near(Vec3::ZERO, 0.5, |_| {
+            asked += 1;
+            true
+        }));
+        assert_eq!(asked, 1);
+        assert!(
+            !g.any_near(Vec3::ZERO, 0.5, |id| id == 9),
+            "9 is out of reach"
+        );
+        assert!(g.any_near(Vec3::new(9.2, 0.0, 0.0), 0.5, |id| id == 9));
     }
 }

@@ -19,21 +19,17 @@ impl Draft {
 
     /// Whether a pixel just below needs a fresh drone right at `at`.
     pub(super) fn awaits_hop(&self, at: Vec3) -> bool {
-        let mut found = false;
-        self.upcoming.grid.for_each_near(at, 0.05, |k| {
-            found |= self.upcoming.positions[k as usize].distance(at) < 0.05;
-        });
-        found
+        self.upcoming.grid.any_near(at, 0.05, |k| {
+            self.upcoming.positions[k as usize].distance(at) < 0.05
+        })
     }
 
     /// Whether a drone at `at` would stand within `clearance` of a pixel still without a drone.
     pub(super) fn blocks_open_pixel(&self, at: Vec3, clearance: f32) -> bool {
-        let mut blocks = false;
-        self.pixel_grid.for_each_near(at, clearance, |p| {
-            blocks |= self.plan.drone_of[p as usize] == NO_DRONE
-                && self.pixels[p as usize].distance(at) < clearance;
-        });
-        blocks
+        self.pixel_grid.any_near(at, clearance, |p| {
+            self.plan.drone_of[p as usize] == NO_DRONE
+                && self.pixels[p as usize].distance(at) < clearance
+        })
     }
 
     /// Whether drone `i` may still be relocated to a pixel: free, or only backed away from a

@@ -103,14 +103,11 @@ impl Spicomp {
             {
                 continue;
             }
-            let threatened = retreating || {
-                let mut near = false;
-                draft.grid.for_each_near(from, watch, |u| {
-                    near |= draft.tracked.get(u as usize)
-                        && draft.plan.positions[u as usize].distance(from) < watch;
+            let threatened = retreating
+                || draft.grid.any_near(from, watch, |u| {
+                    draft.tracked.get(u as usize)
+                        && draft.plan.positions[u as usize].distance(from) < watch
                 });
-                near
-            };
             if !threatened || draft.awaits_hop(from) {
                 continue;
             }
@@ -179,9 +176,8 @@ impl Spicomp {
         let upcoming = Arc::clone(&draft.upcoming);
         let mut steered = 0;
         for &q in &upcoming.positions {
-            let mut waiting = false;
-            draft.grid.for_each_near(q, 0.05, |u| {
-                waiting |= draft.plan.positions[u as usize].distance(q) < 0.05;
+            let waiting = draft.grid.any_near(q, 0.05, |u| {
+                draft.plan.positions[u as usize].distance(q) < 0.05
             });
             if waiting {
                 continue;
