@@ -288,7 +288,10 @@ fn reachable_from(
             .map(|&q| free.iter().filter_map(|f| reaches(f, q)).collect())
             .collect();
     }
-    let mut grid = SpatialHash::new(farthest);
+    // A little wider than the farthest reach, so rounding it to f32 cannot leave a drone out
+    // (the exact test above decides).
+    let radius = farthest * 1.001 + 1e-3;
+    let mut grid = SpatialHash::new(radius);
     for (k, f) in free.iter().enumerate() {
         grid.insert(f.1, k as u32);
     }
@@ -296,7 +299,7 @@ fn reachable_from(
         .iter()
         .map(|&q| {
             let mut near = Vec::new();
-            grid.for_each_near(q, farthest, |k| near.push(k));
+            grid.for_each_near(q, radius, |k| near.push(k));
             near.sort_unstable();
             near.iter()
                 .filter_map(|&k| reaches(&free[k as usize], q))
