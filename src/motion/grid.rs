@@ -89,6 +89,16 @@ impl SpatialHash {
     /// Calls `f` for every id in a cell overlapping the box `[lo - r, hi + r]` (a superset of the
     /// ids within `r` of the box; callers check exact distances).
     pub fn for_each_in_box(&self, lo: Vec3, hi: Vec3, r: f32, mut f: impl FnMut(u32)) {
+        self.any_in_box(lo, hi, r, |id| {
+            f(id);
+            false
+        });
+    }
+
+    /// Whether `pred` holds for some id in a cell overlapping the box `[lo - r, hi + r]`,
+    /// asking in the order [`SpatialHash::for_each_in_box`] visits them and stopping at the
+    /// first that answers.
+    fn any_in_box(&self, lo: Vec3, hi: Vec3, r: f32, mut pred: impl FnMut(u32) -> bool) -> bool {
         let CellRange {
             lo: (x0, y0, z0),
             hi: (x1, y1, z1),
@@ -96,29 +106,20 @@ impl SpatialHash {
         for x in x0..=x1 {
             for y in y0..=y1 {
                 for z in z0..=z1 {
-                    if let Some(ids) = self.cells.get(&(x, y, z)) {
-                        ids.iter().for_each(|&id| f(id));
+                    if let Some(ids) = self.cells.get(&(x, y, z))
+                        && ids.iter().any(|&id| pred(id))
+                    {
+                        return true;
                     }
                 }
             }
         }
+        false
     }
 
     /// Whether `pred` holds for some id in a cell within `r` of `p`; stops at the first.
-    pub fn any_near(&self, p: Vec3, r: f32, mut pred: impl FnMut(u32) -> bool) -> bool {
-        let CellRange {
-            lo: (x0, y0, z0),
-            hi: (x1, y1, z1),
-        } = self.cells_in_box(p, p, r);
-        (x0..=x1).any(|x| {
-            (y0..=y1).any(|y| {
-                (z0..=z1).any(|z| {
-                    self.cells
-                        .get(&(x, y, z))
-                        .is_some_and(|ids| ids.iter().any(|&id| pred(id)))
-                })
-            })
-        })
+    pub fn any_near(&self, p: Vec3, r: f32, pred: impl FnMut(u32) -> bool) -> bool {
+        self.any_in_box(p, p, r, pred)
     }
 
     /// Calls `f` for every id in a cell within `r` of `p` (a superset of the ids within `r`).

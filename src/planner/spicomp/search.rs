@@ -305,7 +305,7 @@ impl Spicomp {
         tree: &FrameTree,
         frame: FrameId,
         parent: FrameId,
-        (upcoming, pixel_grid): (&Arc<Upcoming>, &Arc<SpatialHash>),
+        setup: &TrialSetup,
     ) -> Result<Draft, TrialFailure> {
         let node = tree.node(frame);
         let parent_plan = self.plan.get(parent).expect("parent planned");
@@ -317,13 +317,13 @@ impl Spicomp {
             hopper: BitSet::new(self.drones),
             lost: self.lost.clone(),
             pixels: node.frame.pixels().iter().map(|p| p.position).collect(),
-            pixel_grid: Arc::clone(pixel_grid),
+            pixel_grid: Arc::clone(&setup.pixel_grid),
             replan: Vec::new(),
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(self.drones),
             aside: BitSet::new(self.drones),
             loose: BitSet::new(self.drones),
-            upcoming: Arc::clone(upcoming),
+            upcoming: Arc::clone(&setup.upcoming),
             sweep: SweepMemo::default(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
@@ -353,8 +353,7 @@ impl Spicomp {
             }
             None => {
                 let before = self.queries.get();
-                let draft =
-                    self.open_draft(tree, frame, parent, (&trial.upcoming, &trial.pixel_grid))?;
+                let draft = self.open_draft(tree, frame, parent, trial)?;
                 *opening = Some(Opening {
                     draft: draft.clone(),
                     queries: self.queries.get() - before,

@@ -38,15 +38,6 @@ struct LastSweep {
     conflicts: Vec<Conflict>,
 }
 
-impl SweepMemo {
-    /// Notes that a drone moved in the draft's broad phase from `from` to `to`.
-    pub(super) fn note_move(&mut self, from: Vec3, to: Vec3) {
-        if self.last.is_some() {
-            self.touched.extend([from, to]);
-        }
-    }
-}
-
 impl Spicomp {
     /// All pairs (a, b, distance) closer than the clearance during the draft's step, where at
     /// least one of the two moves, in the order of the first drone. Large swarms are checked
@@ -105,6 +96,13 @@ impl Spicomp {
 }
 
 impl SweepMemo {
+    /// Notes that a drone moved in the draft's broad phase from `from` to `to`.
+    pub(super) fn note_move(&mut self, from: Vec3, to: Vec3) {
+        if self.last.is_some() {
+            self.touched.extend([from, to]);
+        }
+    }
+
     fn remember(
         &mut self,
         parent_plan: &FramePlan,
