@@ -132,6 +132,17 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
             )
         }
     );
+    if !stats.held_by_sprite.is_empty() {
+        println!(
+            "held ticks by what the frames were short of: {}",
+            stats
+                .held_by_sprite
+                .iter()
+                .map(|(sprite, ticks)| format!("{sprite}: {ticks}"))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
     println!(
         "frame tree: up to {} frames; hidden drones: median {hidden_median:.0}",
         stats.max_tree_frames

@@ -228,6 +228,9 @@ pub fn probe_max_pixels(
     Ok(max)
 }
 
+/// Pixels short in one frame from which [`EngineStats::held_by_sprite`] calls it a burst.
+pub const BURST_SHORT: usize = 20;
+
 /// Rehearsals [`rehearse_demand`] plays, each with other random options...
 const REHEARSALS: u64 = 4;
 /// ... and this many ticks long.
@@ -471,6 +474,11 @@ pub struct EngineStats {
     /// Held ticks by the cause that left the buffer dry (the kind of the replan failure
     /// before, see [`PlanError::kind`]).
     pub held_by_cause: std::collections::BTreeMap<String, u32>,
+    /// Held ticks by what the frames were short of: the tag of the sprite of the pixel the
+    /// latest unreachable-pixel failure named (`Enemy`, `Bullet`, …), marked as a burst where
+    /// that frame was short of [`BURST_SHORT`] pixels or more (a new wave, a whole sprite
+    /// appearing), or `none` where no frame had been short since the last clean replan.
+    pub held_by_sprite: std::collections::BTreeMap<String, u32>,
     /// The pixels each short frame was flown without: `(tick, pixel indices into that frame)`,
     /// one entry per entry of `short_frames`. [`Engine::unexpected_breaches`] excuses a missing
     /// or wrong-colour pixel only if it is listed here.
@@ -571,6 +579,9 @@ pub struct Engine {
     opening_error: Option<PlanError>,
     /// The kind of the last replan's failure (`None` after a replan that planned everything).
     last_failure: Option<&'static str>,
+    /// What the latest short frame was short of, since the last clean replan (see
+    /// [`EngineStats::held_by_sprite`]).
+    last_short_sprite: Option<String>,
 }
 
 impl Engine {
@@ -670,6 +681,7 @@ impl Engine {
             held_copies: Default::default(),
             opening_error: None,
             last_failure: None,
+            last_short_sprite: None,
             config,
         };
         engine.fill_buffer(true)?;
@@ -1119,6 +1131,12 @@ impl Engine {
             .held_by_cause
             .entry(cause.to_string())
             .or_default() += 1;
+        let short_of = self.last_short_sprite.as_deref().unwrap_or("none");
+        *self
+            .stats
+            .held_by_sprite
+            .entry(short_of.to_string())
+            .or_default() += 1;
         let Some(limit) = self.config.degrade_after_held else {
             return;
         };
@@ -1153,6 +1171,28 @@ impl Engine {
             "pixel {sprite_pixel} of entity {entity}, a {:?}",
             e.tag
         ))
+    }
+
+    /// The tag of the sprite an unreachable-pixel error's pixel belongs to, marked as a burst
+    /// where its frame was short of [`BURST_SHORT`] pixels or more.
+    fn what_was_short(&self, error: &PlanError) -> Option<String> {
+        let &PlanError::Unreachable {
+            frame,
+            pixel,
+            short,
+            ..
+        } = error
+        else {
+            return None;
+        };
+        let (world, keys) = self.worlds.get(&frame)?;
+        let &(entity, _, _) = keys.get(pixel)?;
+        let tag = world.get(crate::game::EntityId(entity))?.tag;
+        Some(if short >= BURST_SHORT {
+            format!("{tag:?}, {BURST_SHORT}+ pixels")
+        } else {
+            format!("{tag:?}")
+        })
     }
 
     /// The held copies ahead of the root on the path to be flown: the last of them, how
@@ -1552,6 +1592,14 @@ impl Engine {
         } else {
             let result = self.planner.plan(&self.tree);
             self.last_failure = result.as_ref().err().map(PlanError::kind);
+            match &result {
+                Ok(_) => self.last_short_sprite = None,
+                Err(e) => {
+                    if let Some(short_of) = self.what_was_short(e) {
+                        self.last_short_sprite = Some(short_of);
+                    }
+                }
+            }
             result.map_err(|e| match self.sprite_of_short_pixel(&e) {
                 Some(sprite) => format!("{e} ({sprite})"),
                 None => e.to_string(),

@@ -502,6 +502,16 @@ fn no_hold_outlasts_the_longest_hold() {
         stats.pauses,
         "every held tick has a cause"
     );
+    assert_eq!(
+        stats.held_by_sprite.values().sum::<u32>(),
+        stats.pauses,
+        "every held tick is counted by what was short"
+    );
+    assert!(
+        stats.held_by_sprite.keys().any(|k| k != "none"),
+        "some hold is traced to the sprite its frame was short of: {:?}",
+        stats.held_by_sprite
+    );
     assert_only_reported_breaches(&capped);
     let unbounded = fly(None);
     assert!(

@@ -9,6 +9,7 @@ use super::Report;
 use super::plot::{Figure, Panel, Point, Series};
 use super::stats::quantile;
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::sync::Arc;
 use swarmcade::app::{DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET};
@@ -31,6 +32,8 @@ struct Run {
     breaches: usize,
     unexpected: usize,
     causes: String,
+    /// Held ticks by what the frames were short of, summed by key.
+    short_of: BTreeMap<String, u32>,
     error: Option<String>,
 }
 
@@ -72,12 +75,8 @@ fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     run.p99_ms = quantile(&stats.planning_ms, 0.99);
     run.breaches = report.breaches.len();
     run.unexpected = engine.unexpected_breaches(&report).len();
-    run.causes = stats
-        .held_by_cause
-        .iter()
-        .map(|(cause, n)| format!("{cause}: {n}"))
-        .collect::<Vec<_>>()
-        .join("; ");
+    run.causes = joined(&stats.held_by_cause);
+    run.short_of = stats.held_by_sprite.clone();
     run
 }
 
@@ -99,12 +98,12 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         .collect();
     bar.finish_and_clear();
     let mut runs_csv = String::from(
-        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,held_by_cause,error\n",
+        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,held_by_cause,held_by_sprite,error\n",
     );
     for r in &runs {
         let _ = writeln!(
             runs_csv,
-            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},\"{}\",\"{}\"",
+            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},\"{}\",\"{}\",\"{}\"",
             r.game,
             r.seed,
             r.drones,
@@ -118,6 +117,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             r.breaches,
             r.unexpected,
             r.causes,
+            joined(&r.short_of),
             r.error.as_deref().unwrap_or("")
         );
     }
@@ -133,6 +133,9 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         seeds.last().map_or(0, |s| s + 1),
     );
     let mut held_series = Vec::new();
+    let mut short_of_table = String::from(
+        "\nHeld ticks by what the frames were short of (all seeds):\n\n| game | held ticks by sprite |\n|---|---|\n",
+    );
     for (k, game) in games.iter().enumerate() {
         let mine: Vec<&Run> = runs.iter().filter(|r| r.game == game.name()).collect();
         let flown: Vec<&&Run> = mine.iter().filter(|r| r.error.is_none()).collect();
@@ -164,6 +167,25 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {misses:.1} | {p50:.1} / {p99:.1} | {verdict} |",
             game.name()
         );
+        let mut short_of: BTreeMap<String, u32> = BTreeMap::new();
+        for r in &flown {
+            for (sprite, n) in &r.short_of {
+                *short_of.entry(sprite.clone()).or_default() += n;
+            }
+        }
+        let mut ranked: Vec<(String, u32)> = short_of.into_iter().collect();
+        ranked.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        let ranked: Vec<String> = ranked.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+        let _ = writeln!(
+            short_of_table,
+            "| {} | {} |",
+            game.name(),
+            if ranked.is_empty() {
+                "none held".to_string()
+            } else {
+                ranked.join("; ")
+            }
+        );
         held_series.push(Series {
             label: game.name().to_string(),
             color: k,
@@ -173,6 +195,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
                 .collect(),
         });
     }
+    table.push_str(&short_of_table);
     Ok(Report {
         runs_csv,
         summary_csv,
@@ -188,6 +211,15 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             }],
         },
     })
+}
+
+/// `key: n` pairs joined by `; ` (a CSV cell of counts by key).
+fn joined(counts: &BTreeMap<String, u32>) -> String {
+    counts
+        .iter()
+        .map(|(k, n)| format!("{k}: {n}"))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// The seeds of a sweep.
