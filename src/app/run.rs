@@ -121,26 +121,13 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         if stats.held_by_cause.is_empty() {
             String::new()
         } else {
-            format!(
-                " ({})",
-                stats
-                    .held_by_cause
-                    .iter()
-                    .map(|(cause, ticks)| format!("{cause}: {ticks}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+            format!(" ({})", counts_by_key(&stats.held_by_cause, ", "))
         }
     );
     if !stats.held_by_sprite.is_empty() {
         println!(
             "held ticks by what the frames were short of: {}",
-            stats
-                .held_by_sprite
-                .iter()
-                .map(|(sprite, ticks)| format!("{sprite}: {ticks}"))
-                .collect::<Vec<_>>()
-                .join("; ")
+            counts_by_key(&stats.held_by_sprite, "; ")
         );
     }
     println!(
@@ -249,4 +236,13 @@ fn short_frame_ranges(short: &[(u64, usize)]) -> String {
         })
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// `key: n` for each entry, joined by `separator`.
+fn counts_by_key(counts: &std::collections::BTreeMap<String, u32>, separator: &str) -> String {
+    counts
+        .iter()
+        .map(|(key, n)| format!("{key}: {n}"))
+        .collect::<Vec<_>>()
+        .join(separator)
 }
