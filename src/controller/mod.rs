@@ -477,7 +477,9 @@ pub struct EngineStats {
     /// Held ticks by what the frames were short of: the tag of the sprite of the pixel the
     /// latest unreachable-pixel failure named (`Enemy`, `Bullet`, …), marked as a burst where
     /// that frame was short of [`BURST_SHORT`] pixels or more (a new wave, a whole sprite
-    /// appearing), or `none` where no frame had been short since the last clean replan.
+    /// appearing), or `none` where no frame had been short since the swarm last flew a frame
+    /// it did not hold on. A hold's every tick counts under the same key, the copies flown after
+    /// its stuck frame got a plan included.
     pub held_by_sprite: std::collections::BTreeMap<String, u32>,
     /// The pixels each short frame was flown without: `(tick, pixel indices into that frame)`,
     /// one entry per entry of `short_frames`. [`Engine::unexpected_breaches`] excuses a missing
@@ -579,8 +581,8 @@ pub struct Engine {
     opening_error: Option<PlanError>,
     /// The kind of the last replan's failure (`None` after a replan that planned everything).
     last_failure: Option<&'static str>,
-    /// What the latest short frame was short of, since the last clean replan (see
-    /// [`EngineStats::held_by_sprite`]).
+    /// What the latest short frame was short of, since the swarm last flew a frame it did not
+    /// hold on (see [`EngineStats::held_by_sprite`]).
     last_short_sprite: Option<String>,
 }
 
@@ -1025,6 +1027,8 @@ impl Engine {
                     self.keep_hold_lead();
                 } else {
                     self.held_in_a_row = 0;
+                    // A hold's every tick, to the last copy, counts under what it was short of.
+                    self.last_short_sprite = None;
                 }
                 held
             }
@@ -1592,13 +1596,10 @@ impl Engine {
         } else {
             let result = self.planner.plan(&self.tree);
             self.last_failure = result.as_ref().err().map(PlanError::kind);
-            match &result {
-                Ok(_) => self.last_short_sprite = None,
-                Err(e) => {
-                    if let Some(short_of) = self.what_was_short(e) {
-                        self.last_short_sprite = Some(short_of);
-                    }
-                }
+            if let Err(e) = &result
+                && let Some(short_of) = self.what_was_short(e)
+            {
+                self.last_short_sprite = Some(short_of);
             }
             result.map_err(|e| match self.sprite_of_short_pixel(&e) {
                 Some(sprite) => format!("{e} ({sprite})"),
