@@ -301,6 +301,16 @@ pub fn build_engine(
     Engine::new(game, config).context("cannot start the game")
 }
 
+/// `key: n` for each entry of a count by key (held ticks by cause, say), joined by
+/// `separator`.
+pub fn counts_by_key(counts: &std::collections::BTreeMap<String, u32>, separator: &str) -> String {
+    counts
+        .iter()
+        .map(|(key, n)| format!("{key}: {n}"))
+        .collect::<Vec<_>>()
+        .join(separator)
+}
+
 /// Median, 99th percentile and maximum of a list of figures.
 pub fn percentiles(values: &[f64]) -> (f64, f64, f64) {
     if values.is_empty() {

@@ -54,8 +54,8 @@ mod screenshot;
 mod view;
 
 pub use common::{
-    DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET, MAX_DRONES, percentiles,
-    print_troubled_tick,
+    DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET, MAX_DRONES, counts_by_key,
+    percentiles, print_troubled_tick,
 };
 #[cfg(feature = "render")]
 pub use view::{SCREENSHOT_OFFSET_S, audience_camera, view_bounds};

@@ -1,7 +1,7 @@
 //! `swarmcade run`: play a game headless and report planning figures and the verdict.
 
 use super::common::{
-    Clock, EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, percentiles,
+    Clock, EngineArgs, FailArgs, InputArgs, SwarmArgs, build_engine, counts_by_key, percentiles,
     play_with_failures,
 };
 use crate::export::write_show;
@@ -236,13 +236,4 @@ fn short_frame_ranges(short: &[(u64, usize)]) -> String {
         })
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-/// `key: n` for each entry, joined by `separator`.
-fn counts_by_key(counts: &std::collections::BTreeMap<String, u32>, separator: &str) -> String {
-    counts
-        .iter()
-        .map(|(key, n)| format!("{key}: {n}"))
-        .collect::<Vec<_>>()
-        .join(separator)
 }

@@ -14,7 +14,7 @@ mod script;
 
 pub use script::{Driver, InputScript, PressOdds, ScriptError, run_headless};
 
-use crate::game::{CanvasConfig, Decision, Game, SkyCanvas, World, step_world};
+use crate::game::{CanvasConfig, Decision, Game, SkyCanvas, Tag, World, step_world};
 use crate::model::{DecisionVariable, Frame, FrameError, FrameId, FramePlan, FrameTree, Show};
 use crate::motion::{Limits, SpatialHash};
 use crate::planner::{ParkingVolume, PlanError, PlannerParams, Spicomp, initial_formation};
@@ -1162,24 +1162,9 @@ impl Engine {
         }
     }
 
-    /// Which sprite the pixel of an unreachable-pixel error belongs to, for the reader of
-    /// `run -v`: the entity's tag and id, and the sprite pixel.
-    fn sprite_of_short_pixel(&self, error: &PlanError) -> Option<String> {
-        let PlanError::Unreachable { frame, pixel, .. } = error else {
-            return None;
-        };
-        let (world, keys) = self.worlds.get(frame)?;
-        let &(entity, sprite_pixel, _) = keys.get(*pixel)?;
-        let e = world.get(crate::game::EntityId(entity))?;
-        Some(format!(
-            "pixel {sprite_pixel} of entity {entity}, a {:?}",
-            e.tag
-        ))
-    }
-
-    /// The tag of the sprite an unreachable-pixel error's pixel belongs to, marked as a burst
-    /// where its frame was short of [`BURST_SHORT`] pixels or more.
-    fn what_was_short(&self, error: &PlanError) -> Option<String> {
+    /// The sprite an unreachable-pixel error's pixel belongs to: the entity's id and tag,
+    /// the sprite pixel, and how many pixels its frame was short of.
+    fn short_pixel_sprite(&self, error: &PlanError) -> Option<(u32, Tag, u32, usize)> {
         let &PlanError::Unreachable {
             frame,
             pixel,
@@ -1190,8 +1175,24 @@ impl Engine {
             return None;
         };
         let (world, keys) = self.worlds.get(&frame)?;
-        let &(entity, _, _) = keys.get(pixel)?;
+        let &(entity, sprite_pixel, _) = keys.get(pixel)?;
         let tag = world.get(crate::game::EntityId(entity))?.tag;
+        Some((entity, tag, sprite_pixel, short))
+    }
+
+    /// Which sprite the pixel of an unreachable-pixel error belongs to, for the reader of
+    /// `run -v`: the entity's tag and id, and the sprite pixel.
+    fn sprite_of_short_pixel(&self, error: &PlanError) -> Option<String> {
+        let (entity, tag, sprite_pixel, _) = self.short_pixel_sprite(error)?;
+        Some(format!(
+            "pixel {sprite_pixel} of entity {entity}, a {tag:?}"
+        ))
+    }
+
+    /// The tag of the sprite an unreachable-pixel error's pixel belongs to, marked as a burst
+    /// where its frame was short of [`BURST_SHORT`] pixels or more.
+    fn what_was_short(&self, error: &PlanError) -> Option<String> {
+        let (_, tag, _, short) = self.short_pixel_sprite(error)?;
         Some(if short >= BURST_SHORT {
             format!("{tag:?}, {BURST_SHORT}+ pixels")
         } else {

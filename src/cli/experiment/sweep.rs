@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::sync::Arc;
-use swarmcade::app::{DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET};
+use swarmcade::app::{DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET, counts_by_key};
 use swarmcade::controller::{DEFAULT_LONGEST_HOLD, Driver, Engine, EngineConfig, run_headless};
 use swarmcade::game::Game;
 
@@ -75,7 +75,7 @@ fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     run.p99_ms = quantile(&stats.planning_ms, 0.99);
     run.breaches = report.breaches.len();
     run.unexpected = engine.unexpected_breaches(&report).len();
-    run.causes = joined(&stats.held_by_cause);
+    run.causes = counts_by_key(&stats.held_by_cause, "; ");
     run.short_of = stats.held_by_sprite.clone();
     run
 }
@@ -117,7 +117,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             r.breaches,
             r.unexpected,
             r.causes,
-            joined(&r.short_of),
+            counts_by_key(&r.short_of, "; "),
             r.error.as_deref().unwrap_or("")
         );
     }
@@ -211,15 +211,6 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             }],
         },
     })
-}
-
-/// `key: n` pairs joined by `; ` (a CSV cell of counts by key).
-fn joined(counts: &BTreeMap<String, u32>) -> String {
-    counts
-        .iter()
-        .map(|(k, n)| format!("{k}: {n}"))
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
 /// The seeds of a sweep.
