@@ -74,6 +74,12 @@ pub struct EngineArgs {
     /// (every flown frame complete, however long the game freezes).
     #[arg(long, default_value_t = crate::controller::DEFAULT_LONGEST_HOLD)]
     pub degrade_after: u32,
+    /// Longest a press waits, in seconds, for the plan to cover the future it chooses: while
+    /// that future has frames the planner has not reached, the game goes on with the
+    /// decision's default and the press waits for the plan (or this long), instead of the
+    /// swarm holding when the unplanned frame comes. 0: every press taken at once.
+    #[arg(long, default_value_t = crate::controller::DEFAULT_PRESS_WAIT)]
+    pub press_wait: f64,
 }
 
 impl InputArgs {
@@ -297,6 +303,7 @@ pub fn build_engine(
     }
     config.planner.backward_search = !engine.no_backward;
     config.degrade_after_held = (engine.degrade_after > 0).then_some(engine.degrade_after);
+    config.press_wait = engine.press_wait.max(0.0);
     config.keep_flight = keep_flight;
     Engine::new(game, config).context("cannot start the game")
 }

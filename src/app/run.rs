@@ -135,10 +135,11 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         stats.max_tree_frames
     );
     println!(
-        "input latency: {} presses, median {:.2} s, max {:.2} s ({} presses found no open decision)",
+        "input latency: {} presses, median {:.2} s, max {:.2} s ({} waited for their plan, {} found no open decision)",
         stats.latencies.len(),
         lat_median,
         lat_max,
+        stats.waited_presses,
         stats.dropped_presses
     );
     println!(

@@ -88,6 +88,11 @@ pub struct EngineConfig {
     /// the game goes on, degraded for one frame but safe. `None`: hold as long as it takes
     /// (every flown frame then complete, however long the game freezes).
     pub degrade_after_held: Option<u32>,
+    /// Longest a press waits, seconds, for the plan to cover the future it chooses: while
+    /// that future still has unplanned frames and the default's has none, the press waits
+    /// (at most this long, then it is taken whatever the plan) instead of the swarm holding
+    /// when the unplanned frame comes. 0: every press taken at once.
+    pub press_wait: f64,
     /// Keep the whole flown show (for export). Off, the flight is verified and let go every
     /// [`SETTLE_FRAMES`] frames, so memory stays flat over a long show;
     /// [`Engine::finished_show`] then holds only the stretch since the last settling, while
@@ -114,6 +119,7 @@ impl Default for EngineConfig {
             verify_steps: true,
             lead_in_ticks: 10,
             degrade_after_held: Some(DEFAULT_LONGEST_HOLD),
+            press_wait: DEFAULT_PRESS_WAIT,
             keep_flight: true,
         }
     }
@@ -122,6 +128,10 @@ impl Default for EngineConfig {
 /// Default longest hold in ticks (half a second): a hold is the game freezing for its
 /// player, so after this long the frame it is stuck on goes short instead.
 pub const DEFAULT_LONGEST_HOLD: u32 = 5;
+
+/// Default longest wait of a press for a planned future, seconds: a little over the 0.6 s
+/// between the demo games' decisions, so a press waits for one decision at most.
+pub const DEFAULT_PRESS_WAIT: f64 = 0.7;
 
 /// Default frame buffer depth in ticks (1.2 s at 0.1 s ticks): deep enough that hidden drones
 /// can cross a typical display region before the frame that needs them, shallow enough that
@@ -451,6 +461,9 @@ pub struct EngineStats {
     pub latencies: Vec<f64>,
     /// Presses that found no decision left to make.
     pub dropped_presses: u32,
+    /// Presses that waited for the plan to cover the future they choose (see
+    /// [`EngineConfig::press_wait`]).
+    pub waited_presses: u32,
     /// Largest frame tree seen.
     pub max_tree_frames: usize,
     /// Hidden (dark) drones at each tick's root.
@@ -541,6 +554,8 @@ impl EngineStats {
 struct Pending {
     label: String,
     at: f64,
+    /// Whether it has waited for its future to be planned.
+    waited: bool,
 }
 
 /// How far ahead of a held formation the first frame the planner could not reach is kept at
@@ -949,6 +964,7 @@ impl Engine {
         self.pending.push(Pending {
             label: option.to_string(),
             at,
+            waited: false,
         });
     }
 
@@ -1092,10 +1108,11 @@ impl Engine {
     }
 
     /// Applies the presses since the last tick to the open decision frames, pruning the
-    /// subtrees they rule out.
+    /// subtrees they rule out. Presses are taken in order: one that waits for its future to
+    /// be planned keeps the ones after it waiting too, so a later press never overtakes it.
     fn apply_decisions(&mut self) {
-        let pending = std::mem::take(&mut self.pending);
-        for press in pending {
+        let mut pending = std::mem::take(&mut self.pending).into_iter();
+        while let Some(mut press) = pending.next() {
             let mut cur = Some(self.tree.root());
             let mut applied = false;
             while let Some(f) = cur.filter(|&f| self.tree.contains(f)) {
@@ -1104,6 +1121,15 @@ impl Engine {
                     && d.chosen.is_none()
                     && let Some(option) = d.options.iter().position(|o| *o == press.label)
                 {
+                    if self.press_waits(f, option, &press) {
+                        if !press.waited {
+                            press.waited = true;
+                            self.stats.waited_presses += 1;
+                        }
+                        self.pending.push(press);
+                        self.pending.extend(pending);
+                        return;
+                    }
                     let effect_tick = node.tick + 1;
                     if let Ok(removed) = self.tree.decide(f, option) {
                         self.forget(&removed);
@@ -1119,6 +1145,32 @@ impl Engine {
                 self.stats.dropped_presses += 1;
             }
         }
+    }
+
+    /// Whether a press of `option` at the open decision `frame` waits: the future it chooses
+    /// has a frame the planner has not planned, the default's future has none (so flying on
+    /// without the press holds nothing), and the press has not waited its longest yet.
+    fn press_waits(&self, frame: FrameId, option: usize, press: &Pending) -> bool {
+        let Some(decision) = &self.tree.node(frame).decision else {
+            return false;
+        };
+        let waited = self.current_tick() as f64 * self.config.step - press.at;
+        option != decision.default
+            && waited < self.config.press_wait
+            && !self.future_planned(self.tree.next(frame, option))
+            && self.future_planned(self.tree.next(frame, decision.default))
+    }
+
+    /// Whether `first` and every frame below it has a plan.
+    fn future_planned(&self, first: Option<FrameId>) -> bool {
+        let mut stack: Vec<FrameId> = first.into_iter().collect();
+        while let Some(f) = stack.pop() {
+            if self.planner.frame_plan(f).is_none() {
+                return false;
+            }
+            stack.extend(self.tree.live_children(f));
+        }
+        true
     }
 
     /// Counts a tick the swarm held, under the cause that left the buffer dry (the last
@@ -1818,5 +1870,108 @@ mod tests {
         }
         assert_eq!(held, DEFAULT_LONGEST_HOLD);
         assert_eq!(engine.stats().longest_hold, DEFAULT_LONGEST_HOLD);
+    }
+
+    /// A block that steps right while "go" is chosen (a decision every 2 ticks).
+    struct Switch;
+
+    impl Game for Switch {
+        fn name(&self) -> &'static str {
+            "switch"
+        }
+        fn title(&self) -> &'static str {
+            "Switch"
+        }
+        fn description(&self) -> &'static str {
+            "a block that moves when told"
+        }
+        fn canvas_size(&self) -> (u32, u32) {
+            (16, 8)
+        }
+        fn default_drones(&self) -> usize {
+            30
+        }
+        fn init(&self, world: &mut World) {
+            let sprite = Arc::new(Sprite::rect(2, 2, Rgb::new(255, 255, 0)));
+            let at = glam::Vec2::new(2.0, 3.0);
+            world.spawn(Entity::new(Tag::Player, at, sprite, Motion::Tracked));
+        }
+        fn decision(&self, world: &World) -> Option<Decision> {
+            world.tick.is_multiple_of(2).then(|| Decision {
+                options: vec!["stay", "go"],
+                default: 0,
+            })
+        }
+        fn update(&self, world: &mut World, chosen: Option<&'static str>) {
+            let id = world.with_tag(Tag::Player)[0];
+            let e = world.get_mut(id).expect("the block");
+            e.velocity = match chosen {
+                Some("go") => glam::Vec2::new(0.3, 0.0),
+                Some(_) => glam::Vec2::ZERO,
+                None => e.velocity,
+            };
+        }
+        fn key_bindings(&self) -> Vec<KeyBinding> {
+            Vec::new()
+        }
+    }
+
+    /// The switch after a few ticks, with "go" pressed and its future unplanned while the
+    /// default's stays planned.
+    fn switch_with_unplanned_go(press_wait: f64) -> (Engine, FrameId) {
+        let mut config = EngineConfig {
+            drones: 30,
+            seed: 1,
+            press_wait,
+            ..EngineConfig::default()
+        };
+        config.planner.work_budget = Some(60_000);
+        let mut engine = Engine::new(Arc::new(Switch), config).expect("the switch starts");
+        for _ in 0..15 {
+            engine.tick();
+        }
+        let (decision, _) = engine.next_open_decision().expect("an open decision");
+        let go = engine.tree.next(decision, 1).expect("go's future");
+        engine.planner.unplan_subtree(&engine.tree, go);
+        engine.press("go");
+        (engine, decision)
+    }
+
+    #[test]
+    fn a_press_waits_for_its_future_to_be_planned_then_is_taken() {
+        let (mut engine, decision) = switch_with_unplanned_go(DEFAULT_PRESS_WAIT);
+        engine.apply_decisions();
+        let chosen = |e: &Engine| e.tree.node(decision).decision.as_ref().unwrap().chosen;
+        assert_eq!(chosen(&engine), None, "the decision is still open");
+        assert_eq!(engine.pending.len(), 1, "the press waits");
+        assert_eq!(engine.stats().waited_presses, 1);
+        engine.apply_decisions();
+        assert_eq!(engine.stats().waited_presses, 1, "a press waits once");
+        engine
+            .planner
+            .plan(&engine.tree)
+            .expect("go's future plans");
+        engine.apply_decisions();
+        assert_eq!(chosen(&engine), Some(1), "once planned, go is taken");
+        assert!(engine.pending.is_empty());
+    }
+
+    #[test]
+    fn a_press_is_taken_at_once_without_a_wait_or_after_waiting_its_longest() {
+        let (mut engine, decision) = switch_with_unplanned_go(0.0);
+        engine.apply_decisions();
+        let chosen = engine.tree.node(decision).decision.as_ref().unwrap().chosen;
+        assert_eq!(chosen, Some(1), "no wait: taken into the unplanned future");
+        assert_eq!(engine.stats().waited_presses, 0);
+
+        let (mut engine, decision) = switch_with_unplanned_go(DEFAULT_PRESS_WAIT);
+        engine.pending[0].at -= DEFAULT_PRESS_WAIT;
+        engine.apply_decisions();
+        let chosen = engine.tree.node(decision).decision.as_ref().unwrap().chosen;
+        assert_eq!(
+            chosen,
+            Some(1),
+            "waited its longest: taken whatever the plan"
+        );
     }
 }

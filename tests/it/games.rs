@@ -482,7 +482,12 @@ fn a_flight_verified_in_stretches_gets_the_verdict_of_the_whole() {
 fn no_hold_outlasts_the_longest_hold() {
     use swarmcade::controller::{DEFAULT_LONGEST_HOLD, Driver, run_headless};
     let fly = |limit: Option<u32>| {
-        let mut engine = budgeted_engine("invaders", 1, |c| c.degrade_after_held = limit);
+        // Presses taken at once: a press that waits for its plan holds less, and this test
+        // is about the holds.
+        let mut engine = budgeted_engine("invaders", 1, |c| {
+            c.degrade_after_held = limit;
+            c.press_wait = 0.0;
+        });
         run_headless(&mut engine, &mut Driver::Autoplay(1), 300, |_, _| {});
         engine
     };

@@ -31,6 +31,12 @@ struct Run {
     p99_ms: f64,
     breaches: usize,
     unexpected: usize,
+    /// Presses taken, and those that waited for their future to be planned.
+    presses: usize,
+    waited: u32,
+    latency_p50_s: f64,
+    latency_max_s: f64,
+    score: i64,
     causes: String,
     /// Held ticks by what the frames were short of, summed by key.
     short_of: BTreeMap<String, u32>,
@@ -75,6 +81,11 @@ fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     run.p99_ms = quantile(&stats.planning_ms, 0.99);
     run.breaches = report.breaches.len();
     run.unexpected = engine.unexpected_breaches(&report).len();
+    run.presses = stats.latencies.len();
+    run.waited = stats.waited_presses;
+    run.latency_p50_s = quantile(&stats.latencies, 0.5);
+    run.latency_max_s = stats.latencies.iter().copied().fold(0.0, f64::max);
+    run.score = engine.current_world().score;
     run.causes = counts_by_key(&stats.held_by_cause, "; ");
     run.short_of = stats.held_by_sprite.clone();
     run
@@ -98,12 +109,12 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         .collect();
     bar.finish_and_clear();
     let mut runs_csv = String::from(
-        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,held_by_cause,held_by_sprite,error\n",
+        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,presses,waited_presses,latency_p50_s,latency_max_s,score,held_by_cause,held_by_sprite,error\n",
     );
     for r in &runs {
         let _ = writeln!(
             runs_csv,
-            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},\"{}\",\"{}\",\"{}\"",
+            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},{},{},{:.2},{:.2},{},\"{}\",\"{}\",\"{}\"",
             r.game,
             r.seed,
             r.drones,
@@ -116,18 +127,23 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             r.p99_ms,
             r.breaches,
             r.unexpected,
+            r.presses,
+            r.waited,
+            r.latency_p50_s,
+            r.latency_max_s,
+            r.score,
             r.causes,
             counts_by_key(&r.short_of, "; "),
             r.error.as_deref().unwrap_or("")
         );
     }
     let mut summary_csv = String::from(
-        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,runs_with_unexpected_breaches,errors\n",
+        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,presses_total,waited_presses_total,latency_max_s,score_mean,runs_with_unexpected_breaches,errors\n",
     );
     let mut table = format!(
         "{} seeds ({}..{}), {ticks} ticks each, default drones, work budget, longest hold {DEFAULT_LONGEST_HOLD}\n\n\
-         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | misses mean | planning p50 / p99 (ms) | verdict |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | misses mean | planning p50 / p99 (ms) | presses waited (of all), longest latency (s) | score mean | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
         seeds.len(),
         seeds.first().copied().unwrap_or(0),
         seeds.last().map_or(0, |s| s + 1),
@@ -149,12 +165,16 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         let p50s: Vec<f64> = flown.iter().map(|r| r.p50_ms).collect();
         let p50 = quantile(&p50s, 0.5);
         let p99 = flown.iter().map(|r| r.p99_ms).fold(0.0, f64::max);
+        let presses: usize = flown.iter().map(|r| r.presses).sum();
+        let waited: u32 = flown.iter().map(|r| r.waited).sum();
+        let latency_max = flown.iter().map(|r| r.latency_max_s).fold(0.0, f64::max);
+        let score = flown.iter().map(|r| r.score as f64).sum::<f64>() / n;
         let unclean = flown.iter().filter(|r| r.unexpected > 0).count();
         let errors = mine.len() - flown.len();
         let drones = flown.first().map_or(0, |r| r.drones);
         let _ = writeln!(
             summary_csv,
-            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{unclean},{errors}",
+            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{presses},{waited},{latency_max:.2},{score:.1},{unclean},{errors}",
             game.name(),
             mine.len()
         );
@@ -164,7 +184,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         };
         let _ = writeln!(
             table,
-            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {misses:.1} | {p50:.1} / {p99:.1} | {verdict} |",
+            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {misses:.1} | {p50:.1} / {p99:.1} | {waited} ({presses}), {latency_max:.1} | {score:.0} | {verdict} |",
             game.name()
         );
         let mut short_of: BTreeMap<String, u32> = BTreeMap::new();
