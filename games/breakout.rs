@@ -4,7 +4,8 @@
 //! and the game is over; clear the wall and a new one is built, a row at a time.
 //!
 //! Tree size: a decision every 4 ticks with 3 options (stay, left, right), so a 12-tick buffer
-//! holds 3³ = 27 leaves and at most about 160 frames. Input latency: at most 5 ticks (0.5 s).
+//! holds 3³ = 27 leaves and at most about 160 frames. Input latency: at most 5 ticks (0.5 s),
+//! unless the press waits for its plan (`--press-wait`).
 
 use glam::Vec2;
 use std::sync::Arc;

@@ -9,7 +9,7 @@
 //! while the gun is loaded (one shot in flight at a time, about 14 ticks). A 12-tick buffer
 //! spans two decisions, so at most 4 × 4 = 16 leaves and about 120 frames (a decision every 4
 //! ticks would give up to 54 leaves and over 300 frames, more than plans in a tick).
-//! Input latency: at most 7 ticks (0.7 s).
+//! Input latency: at most 7 ticks (0.7 s), unless the press waits for its plan (`--press-wait`).
 
 use glam::Vec2;
 use std::sync::Arc;

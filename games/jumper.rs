@@ -11,7 +11,7 @@
 //! running path with a jump branching off at every tick: 13 leaves and about 110 frames. Jump
 //! is only offered when it changes something (under a low ledge the character would only bump
 //! its head: offering that every tick doubled the tree each tick, to thousands of frames).
-//! Input latency: at most 2 ticks (0.2 s).
+//! Input latency: at most 2 ticks (0.2 s), unless the press waits for its plan (`--press-wait`).
 
 use glam::Vec2;
 use std::sync::Arc;

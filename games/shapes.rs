@@ -7,7 +7,8 @@
 //!
 //! Tree size: one decision every `decide_every` ticks with `options` children, so a buffer of H
 //! ticks holds about options^(H / decide_every) leaves: 2 options every 3 ticks over 12 ticks
-//! is 16 leaves and about 120 frames. Input latency: at most `decide_every` ticks plus one.
+//! is 16 leaves and about 120 frames. Input latency: at most `decide_every` ticks plus one,
+//! unless the press waits for its plan (`--press-wait`).
 
 use glam::Vec2;
 use std::f32::consts::TAU;

@@ -102,6 +102,8 @@ struct Summary {
     misses: u32,
     latency_median: f64,
     presses: usize,
+    /// Presses that waited for the plan to cover their future.
+    waited: u32,
 }
 
 /// Durations in a fixed histogram (0.1 ms buckets up to 1 s): flat memory, any length.
@@ -392,6 +394,7 @@ fn run_engine(
         misses: stats.misses,
         latency_median,
         presses: stats.latencies.len(),
+        waited: stats.waited_presses,
     };
     (engine, summary)
 }
@@ -443,7 +446,7 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
     shown?;
     let frames = frames.lock().unwrap_or_else(|e| e.into_inner());
     println!(
-        "{}: score {}, {} at tick {}; held ticks {}, late replans {}; input latency median {:.2} s over {} presses; {} over {} frames",
+        "{}: score {}, {} at tick {}; held ticks {}, late replans {}; input latency median {:.2} s over {} presses ({} waited for their plan); {} over {} frames",
         game.name(),
         summary.score,
         if summary.over { "game over" } else { "quit" },
@@ -452,6 +455,7 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
         summary.misses,
         summary.latency_median,
         summary.presses,
+        summary.waited,
         frames.describe(),
         frames.intervals.count
     );

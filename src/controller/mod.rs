@@ -3,7 +3,9 @@
 //! [`Engine`] owns a game, the frame buffer (a [`FrameTree`] of rasterised worlds, `H` ticks
 //! deep), the plan buffer (a [`Spicomp`] planner and its contingency plan) and the flight so
 //! far. Each [`Engine::tick`]: apply the player's decisions (pruning the subtrees they rule
-//! out), verify and execute the step from the root to its chosen child, advance the root,
+//! out; a press whose future the plan does not cover yet waits for it, a fraction of a
+//! second at most, rather than leading the swarm into a hold), verify and execute the step
+//! from the root to its chosen child, advance the root,
 //! extend every leaf by one tick (branching at decision frames), and replan within the tick
 //! budget. A failed or late replan never stops the show: the plan in hand covers every frame
 //! already buffered, and the next tick tries again. If the buffer runs dry the swarm holds its
@@ -130,7 +132,8 @@ impl Default for EngineConfig {
 pub const DEFAULT_LONGEST_HOLD: u32 = 5;
 
 /// Default longest wait of a press for a planned future, seconds: a little over the 0.6 s
-/// between the demo games' decisions, so a press waits for one decision at most.
+/// between the invaders' decisions, so a press waits past one decision at most. Shorter
+/// waits leave holds: the gun on seeds 200–209 held 65 ticks at 0.4 s, 5 at 0.7 s.
 pub const DEFAULT_PRESS_WAIT: f64 = 0.7;
 
 /// Default frame buffer depth in ticks (1.2 s at 0.1 s ticks): deep enough that hidden drones
@@ -1157,18 +1160,32 @@ impl Engine {
         let waited = self.current_tick() as f64 * self.config.step - press.at;
         option != decision.default
             && waited < self.config.press_wait
-            && !self.future_planned(self.tree.next(frame, option))
+            && !self.subtree_planned(self.tree.next(frame, option))
             && self.future_planned(self.tree.next(frame, decision.default))
     }
 
-    /// Whether `first` and every frame below it has a plan.
-    fn future_planned(&self, first: Option<FrameId>) -> bool {
+    /// Whether `first` and every frame below it, in every branch, has a plan.
+    fn subtree_planned(&self, first: Option<FrameId>) -> bool {
         let mut stack: Vec<FrameId> = first.into_iter().collect();
         while let Some(f) = stack.pop() {
             if self.planner.frame_plan(f).is_none() {
                 return false;
             }
             stack.extend(self.tree.live_children(f));
+        }
+        true
+    }
+
+    /// Whether `first` and the frames after it, down the defaults of the decisions still
+    /// open, have plans (what is flown if no other press comes; another press waits in its
+    /// turn).
+    fn future_planned(&self, first: Option<FrameId>) -> bool {
+        let mut next = first;
+        while let Some(f) = next.filter(|&f| self.tree.contains(f)) {
+            if self.planner.frame_plan(f).is_none() {
+                return false;
+            }
+            next = self.tree.next_effective(f);
         }
         true
     }
