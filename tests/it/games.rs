@@ -670,3 +670,34 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
     let p = engine.planner().frame_plan(frame)?.pixel_of[drone as usize];
     (p != swarmcade::model::NO_PIXEL).then_some(p as usize)
 }
+
+/// A shot whose last hops no hidden drone can reach in time no longer freezes the game: the
+/// press waits (a fraction of a second) for the plan to cover it, and the same game, played
+/// by the same bot, holds less than with every press taken at once.
+#[test]
+fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
+    use swarmcade::controller::{Driver, run_headless};
+    let fly = |press_wait: f64| {
+        let mut engine = budgeted_engine("gun", 202, |c| c.press_wait = press_wait);
+        run_headless(&mut engine, &mut Driver::Autoplay(202), 300, |_, _| {});
+        engine
+    };
+    let at_once = fly(0.0);
+    let waiting = fly(swarmcade::controller::DEFAULT_PRESS_WAIT);
+    assert!(
+        at_once.stats().pauses > 0,
+        "taken at once, the shots hold the swarm (else the test guards nothing)"
+    );
+    assert_eq!(at_once.stats().waited_presses, 0);
+    assert!(waiting.stats().waited_presses > 0, "some press waited");
+    assert!(
+        waiting.stats().pauses < at_once.stats().pauses,
+        "held {} ticks with presses waiting, {} without",
+        waiting.stats().pauses,
+        at_once.stats().pauses
+    );
+    for engine in [&at_once, &waiting] {
+        let report = engine.verify_flight();
+        assert!(engine.unexpected_breaches(&report).is_empty());
+    }
+}
