@@ -1151,8 +1151,10 @@ impl Engine {
     }
 
     /// Whether a press of `option` at the open decision `frame` waits: the future it chooses
-    /// has a frame the planner has not planned, the default's future has none (so flying on
-    /// without the press holds nothing), and the press has not waited its longest yet.
+    /// runs out of plan sooner than the default's does (an unplanned frame in any of its
+    /// branches, earlier than the first one down the defaults, or the default's fully
+    /// planned), and the press has not waited its longest yet. Waiting then flies on the
+    /// default, with more of its plan in hand, while the planner works on the pressed future.
     fn press_waits(&self, frame: FrameId, option: usize, press: &Pending) -> bool {
         let Some(decision) = &self.tree.node(frame).decision else {
             return false;
@@ -1160,34 +1162,34 @@ impl Engine {
         let waited = self.current_tick() as f64 * self.config.step - press.at;
         option != decision.default
             && waited < self.config.press_wait
-            && !self.subtree_planned(self.tree.next(frame, option))
-            && self.future_planned(self.tree.next(frame, decision.default))
+            && self.first_unplanned_in_subtree(self.tree.next(frame, option))
+                < self.first_unplanned_on_path(self.tree.next(frame, decision.default))
     }
 
-    /// Whether `first` and every frame below it, in every branch, has a plan.
-    fn subtree_planned(&self, first: Option<FrameId>) -> bool {
+    /// Tick of the earliest unplanned frame at or below `first` (u64::MAX if none).
+    fn first_unplanned_in_subtree(&self, first: Option<FrameId>) -> u64 {
+        let mut earliest = u64::MAX;
         let mut stack: Vec<FrameId> = first.into_iter().collect();
         while let Some(f) = stack.pop() {
             if self.planner.frame_plan(f).is_none() {
-                return false;
+                earliest = earliest.min(self.tree.node(f).tick);
+                continue;
             }
             stack.extend(self.tree.live_children(f));
         }
-        true
+        earliest
     }
 
-    /// Whether `first` and the frames after it, down the defaults of the decisions still
-    /// open, have plans (what is flown if no other press comes; another press waits in its
-    /// turn).
-    fn future_planned(&self, first: Option<FrameId>) -> bool {
+    /// Tick of the earliest unplanned frame from `first` down the defaults (u64::MAX if none).
+    fn first_unplanned_on_path(&self, first: Option<FrameId>) -> u64 {
         let mut next = first;
         while let Some(f) = next.filter(|&f| self.tree.contains(f)) {
             if self.planner.frame_plan(f).is_none() {
-                return false;
+                return self.tree.node(f).tick;
             }
             next = self.tree.next_effective(f);
         }
-        true
+        u64::MAX
     }
 
     /// Counts a tick the swarm held, under the cause that left the buffer dry (the last

@@ -416,7 +416,11 @@ fn after_a_loss_frames_are_short_for_a_few_ticks_only() {
 #[test]
 fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
     use swarmcade::controller::{Driver, run_headless};
-    let mut engine = budgeted_engine("invaders", 0, |c| c.degrade_after_held = Some(20));
+    // Presses taken at once, so this game holds long enough to test what ends a hold.
+    let mut engine = budgeted_engine("invaders", 0, |c| {
+        c.degrade_after_held = Some(20);
+        c.press_wait = 0.0;
+    });
     let mut driver = Driver::Autoplay(4);
     run_headless(&mut engine, &mut driver, 700, |_, _| {});
     let stats = engine.stats();
