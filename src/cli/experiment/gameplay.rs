@@ -147,6 +147,9 @@ fn play_inner(setup: &Setup) -> Outcome {
         seed: setup.seed,
         canvas: setup.canvas,
         tick_budget: setup.budget,
+        // Every press taken at once, as in the paper: these experiments measure the planner on
+        // the tree the player's choices leave, not the controller's waits.
+        press_wait: 0.0,
         ..EngineConfig::default()
     };
     config.planner.backward_search = setup.backward;
