@@ -1153,8 +1153,11 @@ impl Engine {
     /// Whether a press of `option` at the open decision `frame` waits: the future it chooses
     /// runs out of plan sooner than the default's does (an unplanned frame in any of its
     /// branches, earlier than the first one down the defaults, or the default's fully
-    /// planned), and the press has not waited its longest yet. Waiting then flies on the
-    /// default, with more of its plan in hand, while the planner works on the pressed future.
+    /// planned), the press has not waited its longest yet, and the last replan did not run
+    /// out of budget. Waiting then flies on the default, with more of its plan in hand,
+    /// while the planner works on the pressed future. A planner out of budget is behind on
+    /// every branch (16,000-drone shapes): there every press waited its longest and the
+    /// swarm held more (seed 7, 300 ticks: 10 -> 25 held ticks), so presses are taken at once.
     fn press_waits(&self, frame: FrameId, option: usize, press: &Pending) -> bool {
         let Some(decision) = &self.tree.node(frame).decision else {
             return false;
@@ -1162,6 +1165,10 @@ impl Engine {
         let waited = self.current_tick() as f64 * self.config.step - press.at;
         option != decision.default
             && waited < self.config.press_wait
+            && !matches!(
+                self.last_failure,
+                Some("work budget spent" | "trial budget spent" | "time budget spent")
+            )
             && self.first_unplanned_in_subtree(self.tree.next(frame, option))
                 < self.first_unplanned_on_path(self.tree.next(frame, decision.default))
     }
