@@ -75,7 +75,7 @@ pub struct EngineArgs {
     #[arg(long, default_value_t = crate::controller::DEFAULT_LONGEST_HOLD)]
     pub degrade_after: u32,
     /// Longest a press waits, in seconds, for the plan to cover the future it chooses: while
-    /// that future has frames the planner has not reached, the game goes on with the
+    /// that future runs out of plan sooner than the default's, the game goes on with the
     /// decision's default and the press waits for the plan (or this long), instead of the
     /// swarm holding when the unplanned frame comes. 0: every press taken at once.
     #[arg(long, default_value_t = crate::controller::DEFAULT_PRESS_WAIT)]

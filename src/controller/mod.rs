@@ -91,9 +91,9 @@ pub struct EngineConfig {
     /// (every flown frame then complete, however long the game freezes).
     pub degrade_after_held: Option<u32>,
     /// Longest a press waits, seconds, for the plan to cover the future it chooses: while
-    /// that future still has unplanned frames and the default's has none, the press waits
-    /// (at most this long, then it is taken whatever the plan) instead of the swarm holding
-    /// when the unplanned frame comes. 0: every press taken at once.
+    /// that future runs out of plan sooner than the default's (see `Engine::press_waits`),
+    /// the press waits (at most this long, then it is taken whatever the plan) instead of the
+    /// swarm holding when the unplanned frame comes. 0: every press taken at once.
     pub press_wait: f64,
     /// Keep the whole flown show (for export). Off, the flight is verified and let go every
     /// [`SETTLE_FRAMES`] frames, so memory stays flat over a long show;
@@ -599,6 +599,8 @@ pub struct Engine {
     opening_error: Option<PlanError>,
     /// The kind of the last replan's failure (`None` after a replan that planned everything).
     last_failure: Option<&'static str>,
+    /// Whether the last replan stopped because its budget ran out.
+    last_replan_out_of_budget: bool,
     /// What the latest short frame was short of, since the swarm last flew a frame it did not
     /// hold on (see [`EngineStats::held_by_sprite`]).
     last_short_sprite: Option<String>,
@@ -701,6 +703,7 @@ impl Engine {
             held_copies: Default::default(),
             opening_error: None,
             last_failure: None,
+            last_replan_out_of_budget: false,
             last_short_sprite: None,
             config,
         };
@@ -1165,10 +1168,7 @@ impl Engine {
         let waited = self.current_tick() as f64 * self.config.step - press.at;
         option != decision.default
             && waited < self.config.press_wait
-            && !matches!(
-                self.last_failure,
-                Some("work budget spent" | "trial budget spent" | "time budget spent")
-            )
+            && !self.last_replan_out_of_budget
             && self.first_unplanned_in_subtree(self.tree.next(frame, option))
                 < self.first_unplanned_on_path(self.tree.next(frame, decision.default))
     }
@@ -1671,10 +1671,12 @@ impl Engine {
         let result = if self.forced_failures > 0 {
             self.forced_failures -= 1;
             self.last_failure = Some("forced");
+            self.last_replan_out_of_budget = false;
             Err("planning failure forced for testing".to_string())
         } else {
             let result = self.planner.plan(&self.tree);
             self.last_failure = result.as_ref().err().map(PlanError::kind);
+            self.last_replan_out_of_budget = result.as_ref().is_err_and(PlanError::is_budget_spent);
             if let Err(e) = &result
                 && let Some(short_of) = self.what_was_short(e)
             {

@@ -236,6 +236,17 @@ pub enum PlanError {
 }
 
 impl PlanError {
+    /// Whether the call stopped because its time, trial or work budget ran out (the tree may
+    /// still be plannable with more), rather than on a frame it could not plan.
+    pub fn is_budget_spent(&self) -> bool {
+        matches!(
+            self,
+            PlanError::OutOfTime { .. }
+                | PlanError::OutOfTrials { .. }
+                | PlanError::OutOfWork { .. }
+        )
+    }
+
     /// A short name of the kind of failure, for grouping (e.g. the causes of held ticks).
     pub fn kind(&self) -> &'static str {
         match self {

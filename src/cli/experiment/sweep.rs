@@ -12,7 +12,9 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::sync::Arc;
-use swarmcade::app::{DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET, counts_by_key};
+use swarmcade::app::{
+    DEFAULT_TREE_LIMIT, DEFAULT_TRIAL_MAX, DEFAULT_WORK_BUDGET, counts_by_key, percentiles,
+};
 use swarmcade::controller::{DEFAULT_LONGEST_HOLD, Driver, Engine, EngineConfig, run_headless};
 use swarmcade::game::Game;
 
@@ -83,8 +85,7 @@ fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     run.unexpected = engine.unexpected_breaches(&report).len();
     run.presses = stats.latencies.len();
     run.waited = stats.waited_presses;
-    run.latency_p50_s = quantile(&stats.latencies, 0.5);
-    run.latency_max_s = stats.latencies.iter().copied().fold(0.0, f64::max);
+    (run.latency_p50_s, _, run.latency_max_s) = percentiles(&stats.latencies);
     run.score = engine.current_world().score;
     run.causes = counts_by_key(&stats.held_by_cause, "; ");
     run.short_of = stats.held_by_sprite.clone();

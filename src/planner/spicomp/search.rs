@@ -40,13 +40,7 @@ impl Spicomp {
                     planned_here.insert(frame);
                     report.planned_frames += 1;
                 }
-                Err(
-                    error @ (PlanError::OutOfTime { .. }
-                    | PlanError::OutOfTrials { .. }
-                    | PlanError::OutOfWork { .. }),
-                ) => {
-                    return Err(error);
-                }
+                Err(error) if error.is_budget_spent() => return Err(error),
                 Err(error) => {
                     let target = self.backtrack_target(tree, frame, &planned_here, &backtracked);
                     match target {
