@@ -415,7 +415,9 @@ impl Spicomp {
     }
 
     /// The pixels of `frame` excused from being shown because the parent went short of them:
-    /// tracked from a missing pixel, or new but next to one (a missing sprite's other look).
+    /// tracked from a missing pixel, or new but next to one (a missing sprite's other look),
+    /// or new and joined to such a pixel by the rest of its picture (see
+    /// [`excuse_joined_pixels`]).
     fn carried_short(&self, tree: &FrameTree, frame: FrameId) -> Vec<bool> {
         let node = tree.node(frame);
         let mut excused = vec![false; node.frame.len()];
@@ -442,7 +444,16 @@ impl Spicomp {
                 excused[k] = missing.iter().any(|m| m.distance(pixel.position) <= near);
             }
         }
+        let positions: Vec<Vec3> = node.frame.pixels().iter().map(|p| p.position).collect();
+        excuse_joined_pixels(&positions, &tracked, &mut excused, self.joining_distance());
         excused
+    }
+
+    /// Two pixels this close belong to one picture for [`excuse_joined_pixels`]: two canvas
+    /// cells at CAPT spacing (√2 safe distances each), and a little, so a sprite's row with
+    /// gaps (`#.#.#`) holds together.
+    fn joining_distance(&self) -> f32 {
+        2.0 * std::f32::consts::SQRT_2 * self.limits.safe_distance * 1.05
     }
 
     /// Builds the failure report for a frame that stayed short: which pixel, and the dark drone
@@ -514,4 +525,57 @@ pub(super) struct Opening {
     draft: Draft,
     /// The conflict queries the opening made, charged to every trial as if made again.
     queries: u64,
+}
+
+/// Spreads the excuses of [`Spicomp::carried_short`] over the pictures they touch: an untracked
+/// pixel joined to an excused one by a chain of pixels each within `joining` of the next (lit
+/// cells, tracked or not) is excused too. A sprite already short of drones may stay short of
+/// the cells it lights next while the drones come: judged pixel by pixel, only the cells right
+/// next to a missing one were excused, so a new invaders wave, let go short after a hold, held
+/// the whole show again every ten ticks or so as it flew in and lit new cells of its sprites
+/// (20 seeds: 255 of invaders' 335 held ticks were its waves; with this 115 of 180).
+fn excuse_joined_pixels(positions: &[Vec3], tracked: &[bool], excused: &mut [bool], joining: f32) {
+    if !excused.contains(&true) {
+        return;
+    }
+    let mut grid = SpatialHash::new(joining);
+    for (k, &p) in positions.iter().enumerate() {
+        grid.insert(p, k as u32);
+    }
+    let mut reached: Vec<bool> = excused.to_vec();
+    let mut frontier: Vec<usize> = (0..positions.len()).filter(|&k| excused[k]).collect();
+    while let Some(k) = frontier.pop() {
+        let at = positions[k];
+        grid.for_each_near(at, joining, |j| {
+            let j = j as usize;
+            if !reached[j] && positions[j].distance(at) <= joining {
+                reached[j] = true;
+                excused[j] |= !tracked[j];
+                frontier.push(j);
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An excuse spreads along a picture through tracked and untracked pixels alike, marks only
+    /// the untracked ones, and stops at a gap wider than the joining distance.
+    #[test]
+    fn an_excuse_spreads_over_the_picture_it_touches_and_no_further() {
+        let at = |x: f32| Vec3::new(x, 0.0, 20.0);
+        // 0: excused; 1: tracked (its drone flies on); 2 and 3: new cells of the same picture,
+        // 4.2 m apart (a row with a gap); 4: another picture 10 m further.
+        let positions = [at(0.0), at(2.1), at(4.2), at(8.4), at(18.4)];
+        let tracked = [false, true, false, false, false];
+        let mut excused = [true, false, false, false, false];
+        excuse_joined_pixels(&positions, &tracked, &mut excused, 4.45);
+        assert_eq!(excused, [true, false, true, true, false]);
+
+        let mut none = [false; 5];
+        excuse_joined_pixels(&positions, &tracked, &mut none, 4.45);
+        assert_eq!(none, [false; 5], "no excuse, nothing to spread");
+    }
 }
