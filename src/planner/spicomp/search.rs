@@ -185,16 +185,17 @@ impl Spicomp {
             });
         }
         let path = tree.path_from_root(parent);
+        let pixel_grid = Arc::new({
+            let mut g = SpatialHash::new(self.clearance());
+            for (i, p) in node.frame.pixels().iter().enumerate() {
+                g.insert(p.position, i as u32);
+            }
+            g
+        });
         let trial_setup = TrialSetup {
             upcoming: Arc::new(self.upcoming_hops(tree, frame)),
-            excused: self.carried_short(tree, frame),
-            pixel_grid: Arc::new({
-                let mut g = SpatialHash::new(self.clearance());
-                for (i, p) in node.frame.pixels().iter().enumerate() {
-                    g.insert(p.position, i as u32);
-                }
-                g
-            }),
+            excused: self.carried_short(tree, frame, &pixel_grid),
+            pixel_grid,
         };
         let mut opening = None;
         let mut last_short = Vec::new();
@@ -417,8 +418,13 @@ impl Spicomp {
     /// The pixels of `frame` excused from being shown because the parent went short of them:
     /// tracked from a missing pixel, or new but next to one (a missing sprite's other look),
     /// or new and joined to such a pixel by the rest of its picture (see
-    /// [`excuse_joined_pixels`]).
-    fn carried_short(&self, tree: &FrameTree, frame: FrameId) -> Vec<bool> {
+    /// [`excuse_joined_pixels`]; `pixel_grid` holds the frame's pixels).
+    fn carried_short(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        pixel_grid: &SpatialHash,
+    ) -> Vec<bool> {
         let node = tree.node(frame);
         let mut excused = vec![false; node.frame.len()];
         let parent = node.parent().expect("planned frames have parents");
@@ -445,7 +451,13 @@ impl Spicomp {
             }
         }
         let positions: Vec<Vec3> = node.frame.pixels().iter().map(|p| p.position).collect();
-        excuse_joined_pixels(&positions, &tracked, &mut excused, self.joining_distance());
+        excuse_joined_pixels(
+            &positions,
+            pixel_grid,
+            &tracked,
+            &mut excused,
+            self.joining_distance(),
+        );
         excused
     }
 
@@ -529,18 +541,20 @@ pub(super) struct Opening {
 
 /// Spreads the excuses of [`Spicomp::carried_short`] over the pictures they touch: an untracked
 /// pixel joined to an excused one by a chain of pixels each within `joining` of the next (lit
-/// cells, tracked or not) is excused too. A sprite already short of drones may stay short of
+/// cells, tracked or not) is excused too; `grid` holds the pixels under their indices. A sprite already short of drones may stay short of
 /// the cells it lights next while the drones come: judged pixel by pixel, only the cells right
 /// next to a missing one were excused, so a new invaders wave, let go short after a hold, held
 /// the whole show again every ten ticks or so as it flew in and lit new cells of its sprites
 /// (20 seeds: 255 of invaders' 335 held ticks were its waves; with this 115 of 180).
-fn excuse_joined_pixels(positions: &[Vec3], tracked: &[bool], excused: &mut [bool], joining: f32) {
+fn excuse_joined_pixels(
+    positions: &[Vec3],
+    grid: &SpatialHash,
+    tracked: &[bool],
+    excused: &mut [bool],
+    joining: f32,
+) {
     if !excused.contains(&true) {
         return;
-    }
-    let mut grid = SpatialHash::new(joining);
-    for (k, &p) in positions.iter().enumerate() {
-        grid.insert(p, k as u32);
     }
     let mut reached: Vec<bool> = excused.to_vec();
     let mut frontier: Vec<usize> = (0..positions.len()).filter(|&k| excused[k]).collect();
@@ -570,12 +584,16 @@ mod tests {
         // 4.2 m apart (a row with a gap); 4: another picture 10 m further.
         let positions = [at(0.0), at(2.1), at(4.2), at(8.4), at(18.4)];
         let tracked = [false, true, false, false, false];
+        let mut grid = SpatialHash::new(1.5);
+        for (k, &p) in positions.iter().enumerate() {
+            grid.insert(p, k as u32);
+        }
         let mut excused = [true, false, false, false, false];
-        excuse_joined_pixels(&positions, &tracked, &mut excused, 4.45);
+        excuse_joined_pixels(&positions, &grid, &tracked, &mut excused, 4.45);
         assert_eq!(excused, [true, false, true, true, false]);
 
         let mut none = [false; 5];
-        excuse_joined_pixels(&positions, &tracked, &mut none, 4.45);
+        excuse_joined_pixels(&positions, &grid, &tracked, &mut none, 4.45);
         assert_eq!(none, [false; 5], "no excuse, nothing to spread");
     }
 }
