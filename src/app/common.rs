@@ -74,6 +74,11 @@ pub struct EngineArgs {
     /// (every flown frame complete, however long the game freezes).
     #[arg(long, default_value_t = crate::controller::DEFAULT_LONGEST_HOLD)]
     pub degrade_after: u32,
+    /// Hold before a frame goes short: by default a frame due next tick that the planner
+    /// cannot serve whole goes short at once (reported) and the swarm holds only where not
+    /// even that is planned; with this flag it holds first, up to `--degrade-after` ticks.
+    #[arg(long)]
+    pub hold_before_short: bool,
     /// Longest a press waits, in seconds, for the plan to cover the future it chooses: while
     /// that future runs out of plan sooner than the default's, the game goes on with the
     /// decision's default and the press waits for the plan (or this long), instead of the
@@ -303,6 +308,7 @@ pub fn build_engine(
     }
     config.planner.backward_search = !engine.no_backward;
     config.degrade_after_held = (engine.degrade_after > 0).then_some(engine.degrade_after);
+    config.short_when_due = !engine.hold_before_short;
     config.press_wait = engine.press_wait.max(0.0);
     config.keep_flight = keep_flight;
     Engine::new(game, config).context("cannot start the game")

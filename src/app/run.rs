@@ -166,11 +166,11 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
                 .join(" ")
         );
     }
-    if stats.degraded_spells > 0 {
+    if !stats.degraded_frames.is_empty() {
         println!(
-            "held to the longest hold {} times: {} frames let go short of pixels the planner could not serve",
-            stats.degraded_spells,
-            stats.degraded_frames.len()
+            "{} frames let go short of pixels the planner could not serve in time ({} holds to the longest hold)",
+            stats.degraded_frames.len(),
+            stats.degraded_spells
         );
     }
     for failure in stats.shortfall_per_failure() {

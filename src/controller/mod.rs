@@ -87,9 +87,16 @@ pub struct EngineConfig {
     /// (the frame tree is pushed back by as many held copies, and hidden drones reposition
     /// over them); the frame it is stuck on is then let go short of the pixels the planner
     /// still cannot serve, that frame alone, reported ([`EngineStats::degraded_frames`]), so
-    /// the game goes on, degraded for one frame but safe. `None`: hold as long as it takes
-    /// (every flown frame then complete, however long the game freezes).
+    /// the game goes on, degraded for one frame but safe. With [`EngineConfig::short_when_due`]
+    /// the buffer runs dry only where not even a short plan of the due frame was found (the
+    /// work budget spent first). `None`: hold as long as it takes (every flown frame then
+    /// complete, however long the game freezes).
     pub degrade_after_held: Option<u32>,
+    /// A frame due next tick that the planner cannot serve whole goes short of the pixels no
+    /// drone reaches in time (after one trial of the whole frame; reported as degraded), so
+    /// the swarm holds only where not even that plan is found. Off, it holds first, up to
+    /// the longest hold. Only with `degrade_after_held` set.
+    pub short_when_due: bool,
     /// Longest a press waits, seconds, for the plan to cover the future it chooses: while
     /// that future runs out of plan sooner than the default's (see `Engine::press_waits`),
     /// the press waits (at most this long, then it is taken whatever the plan) instead of the
@@ -121,15 +128,18 @@ impl Default for EngineConfig {
             verify_steps: true,
             lead_in_ticks: 10,
             degrade_after_held: Some(DEFAULT_LONGEST_HOLD),
+            short_when_due: true,
             press_wait: DEFAULT_PRESS_WAIT,
             keep_flight: true,
         }
     }
 }
 
-/// Default longest hold in ticks (half a second): a hold is the game freezing for its
-/// player, so after this long the frame it is stuck on goes short instead.
-pub const DEFAULT_LONGEST_HOLD: u32 = 5;
+/// Default longest hold in ticks: a hold is the game freezing for its player, so after this
+/// long the frame it is stuck on goes short instead. Longer holds rarely bought the drones
+/// they waited for: at 5 ticks, 5 holds in 6 ended at the limit, short anyway, and the
+/// 20-seed sweep held 715 ticks and missed 14,226 pixel-frames against 163 and 13,260 at 1.
+pub const DEFAULT_LONGEST_HOLD: u32 = 1;
 
 /// Default longest wait of a press for a planned future, seconds: a little over the 0.6 s
 /// between the invaders' decisions, so a press waits past one decision at most. Shorter
@@ -1300,6 +1310,15 @@ impl Engine {
         self.config.buffer_depth as u64 + 10
     }
 
+    /// Lets the frames due next tick go short once a trial of the whole frame has failed
+    /// ([`EngineConfig::short_when_due`]): a hold for them would freeze the game and, as
+    /// measured, rarely brings the missing drones in. Such frames are reported as degraded.
+    fn let_the_due_frames_go_short(&mut self) {
+        let due = self.tree.node(self.tree.root()).tick + 1;
+        self.planner.allow_short_after_a_trial_until(due);
+        self.degraded_until = Some(self.degraded_until.map_or(due, |u| u.max(due)));
+    }
+
     /// Records a frame flown short of the pixels `missing`, and whether it was let go short
     /// after holding too long rather than after a failure.
     fn note_short_frame(&mut self, tick: u64, missing: Vec<u32>) {
@@ -1674,6 +1693,9 @@ impl Engine {
             self.last_replan_out_of_budget = false;
             Err("planning failure forced for testing".to_string())
         } else {
+            if self.config.short_when_due && self.config.degrade_after_held.is_some() {
+                self.let_the_due_frames_go_short();
+            }
             let result = self.planner.plan(&self.tree);
             self.last_failure = result.as_ref().err().map(PlanError::kind);
             self.last_replan_out_of_budget = result.as_ref().is_err_and(PlanError::is_budget_spent);

@@ -419,6 +419,7 @@ fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
     // Presses taken at once, so this game holds long enough to test what ends a hold.
     let mut engine = budgeted_engine("invaders", 0, |c| {
         c.degrade_after_held = Some(20);
+        c.short_when_due = false;
         c.press_wait = 0.0;
     });
     let mut driver = Driver::Autoplay(4);
@@ -479,9 +480,10 @@ fn a_flight_verified_in_stretches_gets_the_verdict_of_the_whole() {
     );
 }
 
-/// A hold is the game freezing for its player: it ends at the longest hold (5 ticks), the
-/// frame it was stuck on let go short and reported, never flown unsafe. Held as long as it
-/// takes (`degrade_after_held: None`), the same game holds longer.
+/// A hold is the game freezing for its player: it ends at the longest hold, the frame it was
+/// stuck on let go short and reported, never flown unsafe. Held as long as it takes
+/// (`degrade_after_held: None`), the same game holds longer. (Holding before a frame goes
+/// short, so that this game holds at all.)
 #[test]
 fn no_hold_outlasts_the_longest_hold() {
     use swarmcade::controller::{DEFAULT_LONGEST_HOLD, Driver, run_headless};
@@ -490,6 +492,7 @@ fn no_hold_outlasts_the_longest_hold() {
         // is about the holds.
         let mut engine = budgeted_engine("invaders", 1, |c| {
             c.degrade_after_held = limit;
+            c.short_when_due = false;
             c.press_wait = 0.0;
         });
         run_headless(&mut engine, &mut Driver::Autoplay(1), 300, |_, _| {});
@@ -528,6 +531,42 @@ fn no_hold_outlasts_the_longest_hold() {
         "held as long as it takes, the longest hold is {}",
         unbounded.stats().longest_hold
     );
+}
+
+/// A frame due next tick that the planner cannot serve whole goes short on time (reported,
+/// the only breaches) rather than freezing the game: the run that holds above, flown with the
+/// default, holds less and flies frames let go short instead.
+#[test]
+fn a_frame_that_cannot_be_served_whole_goes_short_on_time_instead_of_holding() {
+    use swarmcade::controller::{Driver, run_headless};
+    let fly = |short_when_due: bool| {
+        let mut engine = budgeted_engine("invaders", 1, |c| {
+            c.short_when_due = short_when_due;
+            c.press_wait = 0.0;
+        });
+        run_headless(&mut engine, &mut Driver::Autoplay(1), 300, |_, _| {});
+        engine
+    };
+    let holding = fly(false);
+    let on_time = fly(true);
+    let (held_first, held_on_time) = (holding.stats().pauses, on_time.stats().pauses);
+    assert!(held_first > 0, "this game holds at all when it holds first");
+    assert!(
+        held_on_time < held_first,
+        "held {held_on_time} ticks going short on time, {held_first} holding first"
+    );
+    let stats = on_time.stats();
+    assert!(
+        !stats.degraded_frames.is_empty(),
+        "some frame went short on time"
+    );
+    for t in &stats.degraded_frames {
+        assert!(
+            stats.short_frames.iter().any(|(s, _)| s == t),
+            "tick {t} reported short"
+        );
+    }
+    assert_only_reported_breaches(&on_time);
 }
 
 /// With the step check off nothing filters the planner's steps: every demo game (the shapes
@@ -675,9 +714,9 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
     (p != swarmcade::model::NO_PIXEL).then_some(p as usize)
 }
 
-/// A shot whose last hops no hidden drone can reach in time no longer freezes the game: the
+/// A shot whose last hops no hidden drone can reach in time no longer costs the picture: the
 /// press waits (a fraction of a second) for the plan to cover it, and the same game, played
-/// by the same bot, holds less than with every press taken at once.
+/// by the same bot, holds or goes short of fewer pixels than with every press taken at once.
 #[test]
 fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
     use swarmcade::controller::{Driver, run_headless};
@@ -686,19 +725,24 @@ fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
         run_headless(&mut engine, &mut Driver::Autoplay(202), 300, |_, _| {});
         engine
     };
+    // Held ticks and pixels flown short: what the shot's unplanned hops cost the player.
+    let cost = |engine: &Engine| {
+        let stats = engine.stats();
+        stats.pauses as usize + stats.short_frames.iter().map(|(_, n)| n).sum::<usize>()
+    };
     let at_once = fly(0.0);
     let waiting = fly(swarmcade::controller::DEFAULT_PRESS_WAIT);
     assert!(
-        at_once.stats().pauses > 0,
-        "taken at once, the shots hold the swarm (else the test guards nothing)"
+        cost(&at_once) > 0,
+        "taken at once, the shots hold the swarm or go short (else the test guards nothing)"
     );
     assert_eq!(at_once.stats().waited_presses, 0);
     assert!(waiting.stats().waited_presses > 0, "some press waited");
     assert!(
-        waiting.stats().pauses < at_once.stats().pauses,
-        "held {} ticks with presses waiting, {} without",
-        waiting.stats().pauses,
-        at_once.stats().pauses
+        cost(&waiting) < cost(&at_once),
+        "held or short {} with presses waiting, {} without",
+        cost(&waiting),
+        cost(&at_once)
     );
     for engine in [&at_once, &waiting] {
         let report = engine.verify_flight();

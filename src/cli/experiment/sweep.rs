@@ -139,12 +139,12 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         );
     }
     let mut summary_csv = String::from(
-        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,presses_total,waited_presses_total,latency_max_s,score_mean,runs_with_unexpected_breaches,errors\n",
+        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,presses_total,waited_presses_total,latency_max_s,score_mean,runs_with_unexpected_breaches,errors,missing_pixels_total,most_missing_max\n",
     );
     let mut table = format!(
-        "{} seeds ({}..{}), {ticks} ticks each, default drones, work budget, longest hold {DEFAULT_LONGEST_HOLD}\n\n\
-         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | misses mean | planning p50 / p99 (ms) | presses waited (of all), longest latency (s) | score mean | verdict |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+        "{} seeds ({}..{}), {ticks} ticks each, default drones, work budget, longest hold {DEFAULT_LONGEST_HOLD}, frames due go short on time\n\n\
+         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | pixels missing (pixel-frames; most in a frame) | misses mean | planning p50 / p99 (ms) | presses waited (of all), longest latency (s) | score mean | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         seeds.len(),
         seeds.first().copied().unwrap_or(0),
         seeds.last().map_or(0, |s| s + 1),
@@ -162,6 +162,9 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         let longest = flown.iter().map(|r| r.longest_hold).max().unwrap_or(0);
         let short_total: usize = flown.iter().map(|r| r.short_frames).sum();
         let short_max = flown.iter().map(|r| r.short_frames).max().unwrap_or(0);
+        // Every breach of a clean run is a pixel missing at a frame it reported short.
+        let missing_total: usize = flown.iter().map(|r| r.breaches).sum();
+        let most_missing = flown.iter().map(|r| r.most_missing).max().unwrap_or(0);
         let misses = flown.iter().map(|r| r.misses as f64).sum::<f64>() / n;
         let p50s: Vec<f64> = flown.iter().map(|r| r.p50_ms).collect();
         let p50 = quantile(&p50s, 0.5);
@@ -175,7 +178,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         let drones = flown.first().map_or(0, |r| r.drones);
         let _ = writeln!(
             summary_csv,
-            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{presses},{waited},{latency_max:.2},{score:.1},{unclean},{errors}",
+            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{presses},{waited},{latency_max:.2},{score:.1},{unclean},{errors},{missing_total},{most_missing}",
             game.name(),
             mine.len()
         );
@@ -185,7 +188,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         };
         let _ = writeln!(
             table,
-            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {misses:.1} | {p50:.1} / {p99:.1} | {waited} ({presses}), {latency_max:.1} | {score:.0} | {verdict} |",
+            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {missing_total}; {most_missing} | {misses:.1} | {p50:.1} / {p99:.1} | {waited} ({presses}), {latency_max:.1} | {score:.0} | {verdict} |",
             game.name()
         );
         let mut short_of: BTreeMap<String, u32> = BTreeMap::new();
