@@ -91,6 +91,7 @@ impl Spicomp {
                     draft.hopper.set(o, true);
                     let pixel = draft.plan.pixel_of[o] as usize;
                     draft.release(o, &parent_plan.positions);
+                    draft.benched.set(o, true);
                     excluded.insert((pixel, other));
                     freed += 1;
                 } else if !draft.lost.get(flexible as usize)

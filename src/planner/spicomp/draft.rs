@@ -38,13 +38,16 @@ impl Draft {
         self.plan.pixel_of[i] == NO_PIXEL
             && (self.plan.positions[i] == parent_positions[i] || self.aside.get(i))
             && !self.lost.get(i)
+            && !self.benched.get(i)
     }
 
-    /// Whether drone `i` is still unused in this frame (holding, dark, not tracked).
+    /// Whether drone `i` is still unused in this frame (holding, dark, not tracked, not
+    /// benched).
     pub(super) fn is_free(&self, i: usize, parent_positions: &[Vec3]) -> bool {
         self.plan.pixel_of[i] == NO_PIXEL
             && self.plan.positions[i] == parent_positions[i]
             && !self.lost.get(i)
+            && !self.benched.get(i)
     }
 
     pub(super) fn move_to(&mut self, i: usize, to: Vec3, delay: f32, parent_positions: &[Vec3]) {

@@ -182,6 +182,12 @@ struct Draft {
     /// sideways where straight back was taken): a relocation may still take them. (A drone
     /// dodged out of a move's way is not among them; it is only [`Draft::loose`].)
     aside: BitSet,
+    /// Drones let go of the tracked pixel they could not carry past the drone in its way (a
+    /// frame let go short): dark where they stand for this frame, and given no other pixel.
+    /// Handed back the same pixel as a hop, a drone lit in both frames moved off its
+    /// straight line, the step check refused it every tick, and the show held for good
+    /// (shapes seed 111, conveyor freed: 282 ticks).
+    benched: BitSet,
     /// Dark drones whose move this step serves no pixel (back towards parking, out of a
     /// sprite's way, along the conveyor): kept in [`FrameAux::loose`] once committed.
     loose: BitSet,

@@ -317,6 +317,7 @@ impl Spicomp {
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(self.drones),
             aside: BitSet::new(self.drones),
+            benched: BitSet::new(self.drones),
             loose: BitSet::new(self.drones),
             upcoming: Arc::clone(&setup.upcoming),
             sweep: SweepMemo::default(),

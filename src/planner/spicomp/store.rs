@@ -267,6 +267,7 @@ mod tests {
             short_by_loss: FxHashSet::default(),
             continuing: BitSet::new(n),
             aside: BitSet::new(n),
+            benched: BitSet::new(n),
             loose: BitSet::new(n),
             upcoming: Arc::new(Upcoming {
                 grid: SpatialHash::new(1.0),
