@@ -256,8 +256,10 @@ pub const BURST_SHORT: usize = 20;
 
 /// Rehearsals [`rehearse_demand`] plays, each with other random options...
 const REHEARSALS: u64 = 4;
-/// ... and this many ticks long.
-const REHEARSAL_TICKS: u64 = 60;
+/// ... and this many ticks long: 30 s each, so the demand they find covers most of the places
+/// a game uses, not only those of its first seconds (at 6 s, the conveyor left bare the places
+/// the rehearsal had not seen; see docs/experiments.md §6).
+const REHEARSAL_TICKS: u64 = 300;
 /// Ticks between two forecasts past the buffer (see [`Forecast`])...
 const FORECAST_EVERY: u64 = 5;
 /// ... and how far past it each looks.
@@ -1405,7 +1407,11 @@ impl Engine {
             true
         } else {
             self.stats.rejected_steps += 1;
-            self.stats.last_refusal = report.breaches.first().map(|b| b.to_string());
+            // The first breach the step was refused for, not an expected missing pixel.
+            let refused_for = report.breaches.iter().find(|b| !expected(b));
+            self.stats.last_refusal = refused_for
+                .or(report.breaches.first())
+                .map(|b| b.to_string());
             self.planner.unplan_subtree(&self.tree, next);
             false
         }

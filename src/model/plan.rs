@@ -55,6 +55,15 @@ impl FramePlan {
         self.drone_of.iter().all(|&d| d != NO_DRONE)
     }
 
+    /// Where the drones showing a pixel are.
+    pub fn lit_positions(&self) -> impl Iterator<Item = Vec3> + '_ {
+        self.positions
+            .iter()
+            .zip(&self.pixel_of)
+            .filter(|&(_, &p)| p != NO_PIXEL)
+            .map(|(&at, _)| at)
+    }
+
     /// The pixels still without a drone.
     pub fn unassigned_pixels(&self) -> impl Iterator<Item = usize> + '_ {
         self.drone_of

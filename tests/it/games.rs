@@ -569,6 +569,24 @@ fn a_frame_that_cannot_be_served_whole_goes_short_on_time_instead_of_holding() {
     assert_only_reported_breaches(&on_time);
 }
 
+/// A drone let go of the tracked pixel it could not carry past the drone in its way stays
+/// dark where it stands for that frame. Handed its pixel back as a hop it moved lit off the
+/// pixel's straight line, the step check refused that step every tick, and this show held
+/// from tick 319 to the end (282 ticks).
+#[test]
+fn a_drone_let_go_of_its_tracked_pixel_is_not_handed_it_back() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("shapes", 111, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(111), 340, |_, _| {});
+    let stats = engine.stats();
+    assert_eq!(
+        stats.rejected_steps, 0,
+        "a step refused: {:?}",
+        stats.last_refusal
+    );
+    assert!(stats.pauses <= 1, "{} ticks held", stats.pauses);
+}
+
 /// With the step check off nothing filters the planner's steps: every demo game (the shapes
 /// scene on several seeds: random frame trees), played by its bot through a drone loss, must
 /// come out clean but for the pixels the engine reports it flew short.

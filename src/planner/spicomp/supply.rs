@@ -11,23 +11,33 @@
 //! steps back out of the parking plane into the lane behind it, crosses that lane at full
 //! speed to the nearest bin short of its share, and steps forward into the parking plane
 //! there. Every move is checked against the step's other motions; a drone that cannot move
-//! safely waits.
+//! safely waits. A bin keeps a floor of idle drones whatever its demand: three next to the
+//! lit picture (where a sprite's next look or a shot needs them at once), one elsewhere.
 
 use super::*;
 
 /// Side of a demand bin, metres (about two canvas cells).
 const BIN: f32 = 4.5;
 
-/// Idle drones a bin keeps whatever its rehearsed demand: the rehearsal is short and misses
-/// places wanted later (a score that changes, a pit), which must not be stripped bare.
-const KEEP_PER_BIN: f32 = 3.0;
+/// Idle drones a bin next to the lit picture keeps whatever its demand: a sprite changing its
+/// look, a score redrawn, a shot fired needs fresh drones where pixels are lit now, and the
+/// rehearsal does not see every such place.
+const KEEP_NEAR_LIT: f32 = 3.0;
+
+/// Idle drones a bin away from the lit picture keeps: one, so a ball or a shot crossing the
+/// empty sky still finds a drone near, and the rest free to move. Kept at three in every bin,
+/// the floor held 95 % or more of the idle drones in place in every game and the conveyor
+/// moved almost nothing; at none, the gun and breakout lost the drones their shots fly by
+/// (docs/experiments.md §6).
+const KEEP_AWAY_FROM_LIT: f32 = 1.0;
 
 /// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]).
 #[derive(Clone, Debug, Default)]
 pub(super) struct Conveyor {
     /// Bins short of their share, in a fixed order.
     short: Vec<(i32, i32)>,
-    /// Bins over their share (and over [`KEEP_PER_BIN`]), by how many drones.
+    /// Bins over their share and over their floor ([`KEEP_NEAR_LIT`], [`KEEP_AWAY_FROM_LIT`]),
+    /// by how many drones.
     surplus: FxHashMap<(i32, i32), f32>,
     /// The short bins again, for lookups.
     short_set: FxHashSet<(i32, i32)>,
@@ -154,6 +164,19 @@ impl DemandMap {
     }
 }
 
+/// The bins of `lit` and the eight around each.
+fn lit_neighbourhood(lit: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)> {
+    let mut near = FxHashSet::default();
+    for (x, y) in lit {
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                near.insert((x + dx, y + dy));
+            }
+        }
+    }
+    near
+}
+
 fn bin_of((u, v): (f32, f32)) -> (i32, i32) {
     ((u / BIN).floor() as i32, (v / BIN).floor() as i32)
 }
@@ -242,9 +265,18 @@ impl Spicomp {
             .filter(|&bin| wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0) >= 1.0)
             .collect();
         short.sort_unstable();
+        let near_lit =
+            lit_neighbourhood(plan.lit_positions().map(|p| bin_of((p.dot(a), p.dot(b)))));
+        let keep = |bin: (i32, i32)| {
+            if near_lit.contains(&bin) {
+                KEEP_NEAR_LIT
+            } else {
+                KEEP_AWAY_FROM_LIT
+            }
+        };
         let surplus = supply
             .iter()
-            .map(|(&bin, &n)| (bin, n - wanted(bin).max(KEEP_PER_BIN)))
+            .map(|(&bin, &n)| (bin, n - wanted(bin).max(keep(bin))))
             .filter(|&(_, extra)| extra >= 1.0)
             .collect();
         self.conveyor = Conveyor {
