@@ -93,9 +93,9 @@ pub struct EngineConfig {
     /// complete, however long the game freezes).
     pub degrade_after_held: Option<u32>,
     /// A frame due next tick that the planner cannot serve whole goes short of the pixels no
-    /// drone reaches in time (after one trial of the whole frame; reported as degraded), so
-    /// the swarm holds only where not even that plan is found. Off, it holds first, up to
-    /// the longest hold. Only with `degrade_after_held` set.
+    /// drone reaches in time (on its first trial of the call, reported as degraded), so the
+    /// swarm holds only where not even that plan is found. Off, it holds first, up to the
+    /// longest hold. Only with `degrade_after_held` set.
     pub short_when_due: bool,
     /// Longest a press waits, seconds, for the plan to cover the future it chooses: while
     /// that future runs out of plan sooner than the default's (see `Engine::press_waits`),
@@ -1312,12 +1312,15 @@ impl Engine {
         self.config.buffer_depth as u64 + 10
     }
 
-    /// Lets the frames due next tick go short once a trial of the whole frame has failed
-    /// ([`EngineConfig::short_when_due`]): a hold for them would freeze the game and, as
-    /// measured, rarely brings the missing drones in. Such frames are reported as degraded.
+    /// Lets the frames due next tick go short ([`EngineConfig::short_when_due`]): a hold for
+    /// them would freeze the game and, as measured, rarely brings the missing drones in. They
+    /// go short on their first trial of the call, and the search does not backtrack into
+    /// them: at 16,000 drones a full first trial of a frame short of a hundred pixels spent
+    /// the replan's budget before the short plan was made, and the swarm held (shapes seed 3:
+    /// 19 held ticks, none so). Such frames are reported as degraded.
     fn let_the_due_frames_go_short(&mut self) {
         let due = self.tree.node(self.tree.root()).tick + 1;
-        self.planner.allow_short_after_a_trial_until(due);
+        self.planner.allow_short_until(due);
         self.degraded_until = Some(self.degraded_until.map_or(due, |u| u.max(due)));
     }
 

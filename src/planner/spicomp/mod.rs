@@ -396,12 +396,6 @@ impl Spicomp {
         self.short_at_once_until = Some(self.short_at_once_until.map_or(tick, |s| s.max(tick)));
     }
 
-    /// Lets frames up to tick `tick` go short of the pixels no drone can serve once a trial of
-    /// the whole frame has failed (the controller uses this for the frame due next tick).
-    pub fn allow_short_after_a_trial_until(&mut self, tick: u64) {
-        self.short_until = Some(self.short_until.map_or(tick, |s| s.max(tick)));
-    }
-
     /// Whether a frame of `tick` is among those let go short because the show has held to its
     /// longest hold (see [`Spicomp::allow_short_until`]).
     fn held_to_the_limit(&self, tick: u64) -> bool {
