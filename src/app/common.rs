@@ -71,7 +71,8 @@ pub struct EngineArgs {
     /// The longest hold, in ticks: when the planner falls behind the swarm holds at most this
     /// long, then the frame it is stuck on goes short of the pixels the planner cannot serve
     /// (that frame alone; reported, safe) so the game goes on. 0: hold as long as it takes
-    /// (every flown frame complete, however long the game freezes).
+    /// (no frame goes short, not even on time: every flown frame complete, however long the
+    /// game freezes).
     #[arg(long, default_value_t = crate::controller::DEFAULT_LONGEST_HOLD)]
     pub degrade_after: u32,
     /// Hold before a frame goes short: by default a frame due next tick that the planner

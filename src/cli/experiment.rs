@@ -55,7 +55,7 @@ enum Which {
     /// The public reference implementation's demo (a hopping 13-pixel gun), side by side.
     Gun,
     /// Every game at its default drone count on many seeds (`--seeds`), as `run` flies it:
-    /// held ticks, longest hold, frames short, misses, planning time, verdict.
+    /// held ticks, longest hold, frames short, pixels missing, misses, planning time, verdict.
     Games,
 }
 
