@@ -409,6 +409,18 @@ fn after_a_loss_frames_are_short_for_a_few_ticks_only() {
     assert_only_reported_breaches(&engine);
 }
 
+/// Some frames were let go short (`some`: what that means here), and every one of them is
+/// among the short frames the engine reports.
+fn assert_degraded_frames_reported(stats: &swarmcade::controller::EngineStats, some: &str) {
+    assert!(!stats.degraded_frames.is_empty(), "{some}");
+    for t in &stats.degraded_frames {
+        assert!(
+            stats.short_frames.iter().any(|(s, _)| s == t),
+            "tick {t} reported short"
+        );
+    }
+}
+
 /// Held too long, the controller lets the frames up to the end of the buffer go short — out to
 /// the frame the planner is stuck on, which held copies push well past the buffer depth (the
 /// allowance used to stop short of it, so a show held for good despite `--degrade-after`).
@@ -426,16 +438,7 @@ fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
     run_headless(&mut engine, &mut driver, 700, |_, _| {});
     let stats = engine.stats();
     assert!(stats.degraded_spells > 0, "the show held too long");
-    assert!(
-        !stats.degraded_frames.is_empty(),
-        "frames were let go short"
-    );
-    for t in &stats.degraded_frames {
-        assert!(
-            stats.short_frames.iter().any(|(s, _)| s == t),
-            "tick {t} reported short"
-        );
-    }
+    assert_degraded_frames_reported(stats, "frames were let go short");
     assert!(
         stats.pauses < 300,
         "{} of 700 ticks held (310 before the allowance reached the stuck frame)",
@@ -555,17 +558,7 @@ fn a_frame_that_cannot_be_served_whole_goes_short_on_time_instead_of_holding() {
         held_on_time < held_first,
         "held {held_on_time} ticks going short on time, {held_first} holding first"
     );
-    let stats = on_time.stats();
-    assert!(
-        !stats.degraded_frames.is_empty(),
-        "some frame went short on time"
-    );
-    for t in &stats.degraded_frames {
-        assert!(
-            stats.short_frames.iter().any(|(s, _)| s == t),
-            "tick {t} reported short"
-        );
-    }
+    assert_degraded_frames_reported(on_time.stats(), "some frame went short on time");
     assert_only_reported_breaches(&on_time);
 }
 

@@ -166,8 +166,11 @@ impl DemandMap {
 
 /// The bins of `lit` and the eight around each.
 fn lit_neighbourhood(lit: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)> {
+    // Each lit bin once: a sprite's drones share a few bins, so the neighbours are added per
+    // bin, not nine times per lit drone.
+    let lit: FxHashSet<(i32, i32)> = lit.collect();
     let mut near = FxHashSet::default();
-    for (x, y) in lit {
+    for &(x, y) in &lit {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 near.insert((x + dx, y + dy));
