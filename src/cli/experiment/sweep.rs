@@ -81,7 +81,8 @@ fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     run.misses = stats.misses;
     run.p50_ms = quantile(&stats.planning_ms, 0.5);
     run.p99_ms = quantile(&stats.planning_ms, 0.99);
-    run.breaches = report.breaches.len();
+    // The counts, not the list: the list keeps the first thousand only.
+    run.breaches = report.counts.total();
     run.unexpected = engine.unexpected_breaches(&report).len();
     run.presses = stats.latencies.len();
     run.waited = stats.waited_presses;
