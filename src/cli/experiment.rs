@@ -6,7 +6,8 @@
 //! `gun` ([`crate::games::gun::Gun`]). The *time per iteration* is the per-tick replan time
 //! (`EngineStats::planning_ms`, the initial plan excluded). The engine's replan budget is raised
 //! to `--budget-ms` (1 s) so the planner's own time is measured, and a tick *fails* when its
-//! replan returns an error or takes longer than `--step-ms` (the step, 100 ms). Gameplays run
+//! replan returns an error, plans a frame short of pixels its parent showed, or takes longer
+//! than `--step-ms` (the step, 100 ms). Gameplays run
 //! in parallel, one engine per worker thread.
 //!
 //! * `drones` (Fig. 4): time per iteration against the number of drones at γ = 1.5, with and
@@ -110,7 +111,8 @@ pub struct Args {
     /// censored at it.
     #[arg(long, default_value_t = 1000.0)]
     budget_ms: f64,
-    /// A tick fails when its replan errs or takes longer than this, ms (`T_step`).
+    /// A tick fails when its replan errs, plans a frame short of pixels its parent showed, or
+    /// takes longer than this, ms (`T_step`).
     #[arg(long, default_value_t = 100.0)]
     step_ms: f64,
     /// `Trial_max`: planner trials per frame before backtracking.
@@ -345,7 +347,7 @@ fn csv_row(fields: &[String]) -> String {
     row
 }
 
-const RUN_HEADER: [&str; 22] = [
+const RUN_HEADER: [&str; 23] = [
     "experiment",
     "x",
     "variant",
@@ -363,6 +365,7 @@ const RUN_HEADER: [&str; 22] = [
     "failure_rate",
     "error_ticks",
     "slow_ticks",
+    "short_ticks",
     "paused_ticks",
     "refused_steps",
     "max_tree_frames",
@@ -398,6 +401,7 @@ fn run_row(experiment: &str, x: f64, variant: &str, seed: u64, buffer: u32, o: &
         f(o.failure_rate()),
         o.errors.to_string(),
         o.slow.to_string(),
+        o.short.to_string(),
         o.paused.to_string(),
         o.refused.to_string(),
         o.max_tree_frames.to_string(),

@@ -453,6 +453,9 @@ pub struct TickReport {
     pub hidden_drones: usize,
     /// The planner's error, if it failed.
     pub error: Option<String>,
+    /// Frames the replan planned short of pixels their parent showed (see
+    /// [`crate::planner::Spicomp::shortfalls`]).
+    pub frames_planned_short: u32,
 }
 
 /// Running figures over a whole game.
@@ -1696,6 +1699,7 @@ impl Engine {
     /// Replans the unplanned frames within the tick budget.
     fn replan(&mut self, paused: bool) -> TickReport {
         let start = Instant::now();
+        let mut frames_planned_short = 0;
         let result = if self.forced_failures > 0 {
             self.forced_failures -= 1;
             self.last_failure = Some("forced");
@@ -1706,6 +1710,7 @@ impl Engine {
                 self.let_the_due_frames_go_short();
             }
             let result = self.planner.plan(&self.tree);
+            frames_planned_short = self.planner.shortfalls();
             self.last_failure = result.as_ref().err().map(PlanError::kind);
             self.last_replan_out_of_budget = result.as_ref().is_err_and(PlanError::is_budget_spent);
             if let Err(e) = &result
@@ -1730,6 +1735,7 @@ impl Engine {
             unplanned: self.planner.unplanned(&self.tree),
             hidden_drones: self.planner.drone_count() - root_pixels,
             error: result.err(),
+            frames_planned_short,
         }
     }
 }

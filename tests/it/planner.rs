@@ -408,6 +408,68 @@ fn a_drone_backing_away_from_a_pixel_comes_back_for_it() {
     assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
 }
 
+/// A dot that appears where no drone can reach it in time (the tree sees a second ahead, the
+/// nearest parked drone is farther than a second's flight) is shown soon after its first frame
+/// goes short, and for good: the drone that could be there first sets off as that frame is
+/// planned without it. Left standing, that drone was a step later for each new frame planned
+/// a second ahead, and the dot stayed missing frame after frame.
+#[test]
+fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
+    const HORIZON: u64 = 10;
+    const DOT_FROM: u64 = HORIZON;
+    let frame_at = |tick: u64| {
+        let dots: &[(i32, i32)] = if tick >= DOT_FROM { &[(12, 8)] } else { &[] };
+        frame((0.0, 0.0), 2, 1, dots)
+    };
+    let tracking_to = |tick: u64| rigid_tracking(if tick > DOT_FROM { 3 } else { 2 });
+    let mut tree = FrameTree::new(frame_at(0), 0, 0.1);
+    let mut leaf = tree.root();
+    for tick in 1..=HORIZON {
+        leaf = tree
+            .add_child(leaf, frame_at(tick), tracking_to(tick))
+            .unwrap();
+    }
+    let mut planner = planner_for(&tree, 10, 1).unwrap();
+    let soonest = match planner.plan(&tree) {
+        Err(PlanError::Unreachable {
+            tick: DOT_FROM,
+            nearest_arrival,
+            ..
+        }) => nearest_arrival,
+        other => panic!("no drone reaches the dot in time (the case of this test): {other:?}"),
+    };
+    // The controller's loop: fly the next frame (short on time if it has no plan), drop the
+    // past, see one tick further.
+    let mut shown = Vec::new();
+    for _ in 0..40 {
+        let next = tree.live_children(tree.root()).next().unwrap();
+        let tick = tree.node(next).tick;
+        if planner.frame_plan(next).is_none() {
+            planner.allow_short_until(tick);
+            let _ = planner.plan(&tree);
+        }
+        let plan = planner.frame_plan(next).expect("the due frame is planned");
+        if tick >= DOT_FROM {
+            shown.push(plan.drone_of[2] != swarmcade::model::NO_DRONE);
+        }
+        let removed = tree.advance_root(next).unwrap();
+        planner.forget(&removed);
+        leaf = tree
+            .add_child(leaf, frame_at(tick + HORIZON), tracking_to(tick + HORIZON))
+            .unwrap();
+        let _ = planner.plan(&tree);
+    }
+    // The drone leaves as the dot's first frame is planned short, a tick before it is shown:
+    // it shows the dot within two ticks of a straight flight from there (the path in and out
+    // of the transit plane is longer), and from then on.
+    let bound = (soonest / 0.1).ceil() as usize + 2;
+    let first = shown.iter().position(|&s| s);
+    assert!(
+        first.is_some_and(|k| k <= bound && shown[k..].iter().all(|&s| s)),
+        "the dot, from the tick it appears (a drone could be there {soonest:.2} s in): {shown:?}"
+    );
+}
+
 /// A random small tree, its swarm and its seed, drawn as the property test draws them.
 fn small_case(seed: u64, depth: u32, drones: usize) -> (FrameTree, Spicomp) {
     let tree = random_tree(seed, depth, 4);

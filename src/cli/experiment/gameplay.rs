@@ -59,8 +59,11 @@ pub struct Outcome {
     pub ticks: usize,
     /// Replan time of every tick, milliseconds (the initial plan excluded).
     pub planning_ms: Vec<f64>,
-    /// Ticks whose replan failed or took longer than the step.
+    /// Ticks whose replan failed, took longer than the step or planned a frame short of
+    /// pixels its parent showed.
     pub failed: usize,
+    /// Ticks whose replan planned a frame short of pixels its parent showed.
+    pub short: usize,
     /// Ticks whose replan returned an error (out of budget included).
     pub errors: usize,
     /// Ticks whose replan took longer than the step.
@@ -202,7 +205,10 @@ fn play_inner(setup: &Setup) -> Outcome {
         if slow {
             outcome.slow += 1;
         }
-        if slow || tick.error.is_some() {
+        if tick.frames_planned_short > 0 {
+            outcome.short += 1;
+        }
+        if slow || tick.error.is_some() || tick.frames_planned_short > 0 {
             outcome.failed += 1;
         }
         if tick.paused {

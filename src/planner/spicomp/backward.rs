@@ -10,6 +10,14 @@ use super::*;
 /// dozen).
 const SEARCHED_CANDIDATES: u32 = 3;
 
+/// A pixel no drone can reach in time gets one sent its way only if it arrives within this
+/// many ticks of the frame (a drone farther off is the conveyor's to bring)...
+const MAX_LATE_TICKS: u32 = 10;
+/// ... trying this many of the drones that could be there first...
+const LATE_CANDIDATES: usize = 2;
+/// ... for at most this many pixels of one frame (a whole new wave is the conveyor's too).
+const MAX_LATE_PIXELS: usize = 24;
+
 /// Pixels one frame must relocate drones for above which it is a burst...
 const BURST_PIXELS: usize = 8;
 /// ... and each of its pixels tries this many candidate drones.
@@ -129,6 +137,7 @@ impl Spicomp {
                     start,
                     ready,
                     target: q,
+                    arrive_by: t_frame,
                 };
                 let attempt = |me: &Self, draft: &Draft, blocker: &mut Option<(u32, usize)>| {
                     me.find_relocation(&leg, draft, search, blocker)
@@ -155,6 +164,85 @@ impl Spicomp {
             }
         }
         served
+    }
+
+    /// Pixels no free drone can reach by the frame: the drone that could be there first flies
+    /// towards each anyway, as far as it gets by the frame, and waits there dark, so the
+    /// frames after find it next to the pixel. Left where it stood, that drone was a step
+    /// later for the pixel at every tick: each new frame, planned a second ahead, needed it
+    /// a little sooner than it could arrive, and the pixel stayed missing frame after frame.
+    /// Returns the pixels that got a drone on its way.
+    pub(super) fn dispatch_late(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        draft: &mut Draft,
+        pixels: &[usize],
+    ) -> Vec<usize> {
+        let parent = *path.last().expect("path ends at the parent");
+        let earliest = self.earliest_free(tree, frame, path);
+        let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
+        let t_frame = tree.time(frame);
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let latest = t_frame + MAX_LATE_TICKS as f64 * self.step;
+        let parent_positions = self
+            .plan
+            .get(parent)
+            .expect("parent planned")
+            .positions
+            .clone();
+        let free = self.free_states(path, &times, &earliest, draft, t_frame);
+        let mut sent = Vec::new();
+        for &p in pixels.iter().take(MAX_LATE_PIXELS) {
+            let q = tree.node(frame).frame.pixels()[p].position;
+            // The drones that could be there first, by a straight flight.
+            let mut first: Vec<(f64, u32)> = free
+                .iter()
+                .filter(|&&(i, _, _)| draft.may_relocate(i as usize, &parent_positions))
+                .map(|&(i, at, ready)| (ready + at.distance(q) as f64 / vmax, i))
+                .filter(|&(arrival, _)| arrival <= latest)
+                .collect();
+            first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            'drones: for &(arrival, i) in first.iter().take(LATE_CANDIDATES) {
+                let j = earliest[i as usize] as usize;
+                let plan_j = self.plan.get(path[j]).expect("path planned");
+                let start = plan_j.positions[i as usize];
+                let ready = times[j] + self.hold_after(plan_j, i as usize);
+                let soonest = self.next_tick(times[0], arrival).max(t_frame + self.step);
+                // The straight flight is the least a path takes; one through the transit
+                // plane takes a few ticks more.
+                for extra in 0..3 {
+                    let leg = Leg {
+                        tree,
+                        frame,
+                        path,
+                        times: &times,
+                        drone: i,
+                        from_index: j,
+                        start,
+                        ready,
+                        target: q,
+                        arrive_by: soonest + extra as f64 * self.step,
+                    };
+                    let mut blocker = None;
+                    let found = self.find_relocation(&leg, draft, false, &mut blocker);
+                    // A path that has not left by the frame brings the drone no nearer, and
+                    // one that sends a planned subtree back for planning again costs more
+                    // than a late drone is worth.
+                    let worth = |r: &Relocation| {
+                        r.points.last().is_some_and(|w| w.1 != start)
+                            && !r.off_path.iter().any(|(_, m)| matches!(m, OffPath::Replan))
+                    };
+                    if let Some(r) = found.filter(worth) {
+                        self.apply_relocation(tree, path, &times, draft, j, &r, None);
+                        sent.push(p);
+                        break 'drones;
+                    }
+                }
+            }
+        }
+        sent
     }
 
     /// Every free drone's earliest free state that comes before `t_frame`: the drone, where
@@ -251,6 +339,7 @@ impl Spicomp {
             start,
             points: waypoints(&[(ready, start), (arrive, target), (t_frame, target)]),
             off_path: Vec::new(),
+            cut: false,
         };
         let mut ignored = None;
         match self.relocation_is_safe(tree, frame, path, times, draft, e, &r, &mut ignored) {

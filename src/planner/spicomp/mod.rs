@@ -64,6 +64,8 @@ pub struct PlanReport {
     pub trials: u32,
     /// Times the search went back to re-plan a parent frame.
     pub backtracks: u32,
+    /// Pixels no drone could reach in time that got a drone sent their way.
+    pub late_dispatches: usize,
     /// Planned subtrees sent back for planning again because a relocation changed a drone's
     /// state where they fork off.
     pub replans: u32,
@@ -238,6 +240,8 @@ pub struct Spicomp {
     demand: supply::DemandMap,
     /// This call's stock of idle drones against demand.
     conveyor: supply::Conveyor,
+    /// Frames this call planned short of pixels their parent did not miss.
+    shortfalls: u32,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -250,6 +254,9 @@ struct Relocation {
     /// What the drone does in each planned subtree hanging off the branch after it starts
     /// moving.
     off_path: Vec<(FrameId, OffPath)>,
+    /// Cut at the frame short of its target (a drone sent on its way late): nothing to fly
+    /// on in frames planned later, so the drone stays free for the replans to come.
+    cut: bool,
 }
 
 /// A relocating drone in a planned subtree that forks off the branch while it is under way.
@@ -341,6 +348,7 @@ impl Spicomp {
             queries: Cell::new(0),
             demand: supply::DemandMap::default(),
             conveyor: supply::Conveyor::default(),
+            shortfalls: 0,
             params,
         };
         let root = tree.root();

@@ -61,6 +61,7 @@ impl Spicomp {
             start,
             ready,
             target,
+            arrive_by,
         } = *leg;
         let t_frame = tree.time(frame);
         let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
@@ -94,7 +95,7 @@ impl Spicomp {
                 let a_end = a_foot + toward * shift_a;
                 let c_start = c_foot - toward * shift_c;
                 let nb = ticks(c_start.distance(a_end));
-                let depart_late = t_frame - (na + nb + nc) * self.step;
+                let depart_late = arrive_by - (na + nb + nc) * self.step;
                 let depart_early = next_tick(ready);
                 if depart_early > depart_late + 1e-9 {
                     continue;
@@ -120,24 +121,32 @@ impl Spicomp {
                         (t_a, a_end),
                         (t_b, c_start),
                         (t_b + nc * self.step, target),
-                        (t_frame, target),
+                        (arrive_by, target),
                     ]));
                 }
             }
         }
         let flight = start.distance(target) as f64 / vmax;
         let straight = [
-            (ready, t_frame),
-            ((t_frame - flight).max(ready), t_frame),
-            (ready, next_tick(ready + flight).min(t_frame).max(ready)),
+            (ready, arrive_by),
+            ((arrive_by - flight).max(ready), arrive_by),
+            (ready, next_tick(ready + flight).min(arrive_by).max(ready)),
         ];
         for (depart, arrive) in straight {
             candidates.push(waypoints(&[
                 (ready, start),
                 (depart, start),
                 (arrive, target),
-                (t_frame, target),
+                (arrive_by, target),
             ]));
+        }
+        // Sent on its way late, the drone flies as far as it gets by the frame and waits
+        // there, dark: the frames after this one pick it up from there.
+        let late = arrive_by > t_frame + 1e-9;
+        if late {
+            for points in &mut candidates {
+                cut_at(points, t_frame);
+            }
         }
         candidates
             .into_iter()
@@ -147,6 +156,7 @@ impl Spicomp {
                 start,
                 points,
                 off_path: Vec::new(),
+                cut: late,
             })
             .find_map(|mut r| {
                 r.off_path = self
@@ -155,7 +165,7 @@ impl Spicomp {
             })
             .or_else(|| {
                 // Something stands on every fixed path: search around it.
-                search
+                (search && !late)
                     .then(|| self.search_relocation(leg, draft, blocker))
                     .flatten()
             })
@@ -346,7 +356,9 @@ impl Spicomp {
         let intent = Arc::new(r.clone());
         let arrival = r.points.last().expect("relocations have points").0;
         for j in from_index + 1..path.len() {
-            self.add_intent(path[j], &intent);
+            if !r.cut {
+                self.add_intent(path[j], &intent);
+            }
             let mv = r.step_move(times[j - 1], self.step);
             let moved = mv.from != mv.to;
             self.write_motion(path[j], r.drone, mv.to, mv.delay);
@@ -361,7 +373,7 @@ impl Spicomp {
                 continue;
             }
             for g in self.planned_subtree(tree, root) {
-                if matches!(mode, OffPath::Follow) && tree.time(g) < arrival - 1e-9 {
+                if matches!(mode, OffPath::Follow) && !r.cut && tree.time(g) < arrival - 1e-9 {
                     self.add_intent(g, &intent);
                 }
                 let mv = match mode {
@@ -400,4 +412,28 @@ impl Spicomp {
     pub(super) fn next_tick(&self, origin: f64, t: f64) -> f64 {
         origin + ((t - origin) / self.step - 1e-9).ceil() * self.step
     }
+}
+
+/// Cuts timed waypoints at `t`: the points before it, then where the path is at `t`.
+fn cut_at(points: &mut Vec<(f64, Vec3)>, t: f64) {
+    let Some(&(t0, p0)) = points.first() else {
+        return;
+    };
+    if t <= t0 + 1e-9 {
+        points.truncate(1);
+        return;
+    }
+    let keep = points.partition_point(|w| w.0 < t - 1e-9);
+    let at = if keep < points.len() {
+        let (a, b) = (points[keep - 1], points[keep]);
+        if a.1 == b.1 {
+            a.1
+        } else {
+            a.1 + (b.1 - a.1) * ((t - a.0) / (b.0 - a.0)) as f32
+        }
+    } else {
+        points.last().map_or(p0, |w| w.1)
+    };
+    points.truncate(keep);
+    points.push((t, at));
 }

@@ -40,7 +40,8 @@ struct Node {
 type Expansion = (usize, Vec<(Vec3, f32)>, usize);
 
 /// What one relocation is asked: move `drone` from `start` (free from `ready`, at path index
-/// `from_index`) to `target` at the frame's time.
+/// `from_index`) to `target` by `arrive_by`: the frame's time, or later for a drone sent on
+/// its way to a pixel it cannot reach in time (see [`Spicomp::dispatch_late`]).
 #[derive(Copy, Clone)]
 pub(super) struct Leg<'a> {
     pub(super) tree: &'a FrameTree,
@@ -52,6 +53,7 @@ pub(super) struct Leg<'a> {
     pub(super) start: Vec3,
     pub(super) ready: f64,
     pub(super) target: Vec3,
+    pub(super) arrive_by: f64,
 }
 
 impl Spicomp {
@@ -271,6 +273,7 @@ impl Spicomp {
             start: leg.start,
             points: waypoints(&points),
             off_path: Vec::new(),
+            cut: false,
         }
     }
 }

@@ -19,6 +19,7 @@ impl Spicomp {
         let mut report = PlanReport::default();
         self.replans_left = MAX_REPLANS_PER_CALL;
         self.queries.set(0);
+        self.shortfalls = 0;
         let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
         let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
         // Frames given up on in this call: their subtrees wait for the next call, while the rest
@@ -114,6 +115,13 @@ impl Spicomp {
             stack.extend(children.into_iter().rev());
         }
         due_first.map(|(_, f)| f)
+    }
+
+    /// Frames the last call planned short of pixels their parent showed (a due frame let go
+    /// short, a frame short of pixels no drone can reach in time); frames short only of what
+    /// their parent already missed are not counted again.
+    pub fn shortfalls(&self) -> u32 {
+        self.shortfalls
     }
 
     /// Frames of `tree` without a plan.
@@ -233,6 +241,13 @@ impl Spicomp {
                 &mut opening,
             ) {
                 Ok(draft) => {
+                    if draft
+                        .plan
+                        .unassigned_pixels()
+                        .any(|p| !trial_setup.excused[p])
+                    {
+                        self.shortfalls += 1;
+                    }
                     let unserved: Vec<Vec3> = draft
                         .plan
                         .unassigned_pixels()
@@ -399,6 +414,14 @@ impl Spicomp {
                 pending = open(&draft);
             }
         }
+        // A frame going short: drones set off for what it misses, so the frames after it
+        // get them.
+        let short_anyway = accept_short || pending.iter().all(|&p| excused[p]);
+        if !pending.is_empty() && short_anyway && self.params.backward_search {
+            report.late_dispatches += self
+                .dispatch_late(tree, frame, path, &mut draft, &pending)
+                .len();
+        }
         if !self.params.backward_search {
             report.steered += self.steer_hidden(parent, &mut draft);
         }
@@ -409,7 +432,7 @@ impl Spicomp {
         // Pixels already missing in the parent may stay missing: no new loss, and the frames
         // below, with more time, bring the drones. Demanding them at once blocked every frame
         // after a short one: hold, degrade, hold again.
-        if pending.is_empty() || accept_short || pending.iter().all(|&p| excused[p]) {
+        if pending.is_empty() || short_anyway {
             Ok(draft)
         } else {
             Err(TrialFailure::Short(pending))

@@ -289,6 +289,7 @@ mod tests {
             start: parked,
             points: waypoints(&[(0.0, parked), (tree.time(frame), to)]),
             off_path: Vec::new(),
+            cut: false,
         };
         let safe = |to: Vec3| {
             let mut blocker = None;
