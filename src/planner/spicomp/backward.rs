@@ -123,22 +123,8 @@ impl Spicomp {
                     break;
                 };
                 options.retain(|&(u, _)| u != i);
-                let j = earliest[i as usize] as usize;
-                let plan_j = self.plan.get(path[j]).expect("path planned");
-                let start = plan_j.positions[i as usize];
-                let ready = times[j] + self.hold_after(plan_j, i as usize);
-                let leg = Leg {
-                    tree,
-                    frame,
-                    path,
-                    times: &times,
-                    drone: i,
-                    from_index: j,
-                    start,
-                    ready,
-                    target: q,
-                    arrive_by: t_frame,
-                };
+                let leg = self.leg_from_earliest(tree, frame, path, &times, &earliest, i, q);
+                let j = leg.from_index;
                 let attempt = |me: &Self, draft: &Draft, blocker: &mut Option<(u32, usize)>| {
                     me.find_relocation(&leg, draft, search, blocker)
                 };
@@ -171,7 +157,7 @@ impl Spicomp {
     /// frames after find it next to the pixel. Left where it stood, that drone was a step
     /// later for the pixel at every tick: each new frame, planned a second ahead, needed it
     /// a little sooner than it could arrive, and the pixel stayed missing frame after frame.
-    /// Returns the pixels that got a drone on its way.
+    /// Returns how many pixels got a drone on its way.
     pub(super) fn dispatch_late(
         &mut self,
         tree: &FrameTree,
@@ -179,7 +165,7 @@ impl Spicomp {
         path: &[FrameId],
         draft: &mut Draft,
         pixels: &[usize],
-    ) -> Vec<usize> {
+    ) -> usize {
         let parent = *path.last().expect("path ends at the parent");
         let earliest = self.earliest_free(tree, frame, path);
         let times: Vec<f64> = path.iter().map(|&f| tree.time(f)).collect();
@@ -193,7 +179,7 @@ impl Spicomp {
             .positions
             .clone();
         let free = self.free_states(path, &times, &earliest, draft, t_frame);
-        let mut sent = Vec::new();
+        let mut sent = 0;
         for &p in pixels.iter().take(MAX_LATE_PIXELS) {
             let q = tree.node(frame).frame.pixels()[p].position;
             // The drones that could be there first, by a straight flight.
@@ -205,25 +191,15 @@ impl Spicomp {
                 .collect();
             first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             'drones: for &(arrival, i) in first.iter().take(LATE_CANDIDATES) {
-                let j = earliest[i as usize] as usize;
-                let plan_j = self.plan.get(path[j]).expect("path planned");
-                let start = plan_j.positions[i as usize];
-                let ready = times[j] + self.hold_after(plan_j, i as usize);
+                let on_time = self.leg_from_earliest(tree, frame, path, &times, &earliest, i, q);
+                let (j, start) = (on_time.from_index, on_time.start);
                 let soonest = self.next_tick(times[0], arrival).max(t_frame + self.step);
                 // The straight flight is the least a path takes; one through the transit
                 // plane takes a few ticks more.
                 for extra in 0..3 {
                     let leg = Leg {
-                        tree,
-                        frame,
-                        path,
-                        times: &times,
-                        drone: i,
-                        from_index: j,
-                        start,
-                        ready,
-                        target: q,
                         arrive_by: soonest + extra as f64 * self.step,
+                        ..on_time
                     };
                     let mut blocker = None;
                     let found = self.find_relocation(&leg, draft, false, &mut blocker);
@@ -236,13 +212,42 @@ impl Spicomp {
                     };
                     if let Some(r) = found.filter(worth) {
                         self.apply_relocation(tree, path, &times, draft, j, &r, None);
-                        sent.push(p);
+                        sent += 1;
                         break 'drones;
                     }
                 }
             }
         }
         sent
+    }
+
+    /// The relocation asked of `drone` from its earliest free state on the branch to `target`
+    /// by the frame's time.
+    #[allow(clippy::too_many_arguments)]
+    fn leg_from_earliest<'a>(
+        &self,
+        tree: &'a FrameTree,
+        frame: FrameId,
+        path: &'a [FrameId],
+        times: &'a [f64],
+        earliest: &[u16],
+        drone: u32,
+        target: Vec3,
+    ) -> Leg<'a> {
+        let j = earliest[drone as usize] as usize;
+        let plan_j = self.plan.get(path[j]).expect("path planned");
+        Leg {
+            tree,
+            frame,
+            path,
+            times,
+            drone,
+            from_index: j,
+            start: plan_j.positions[drone as usize],
+            ready: times[j] + self.hold_after(plan_j, drone as usize),
+            target,
+            arrive_by: tree.time(frame),
+        }
     }
 
     /// Every free drone's earliest free state that comes before `t_frame`: the drone, where

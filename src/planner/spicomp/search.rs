@@ -418,9 +418,7 @@ impl Spicomp {
         // get them.
         let short_anyway = accept_short || pending.iter().all(|&p| excused[p]);
         if !pending.is_empty() && short_anyway && self.params.backward_search {
-            report.late_dispatches += self
-                .dispatch_late(tree, frame, path, &mut draft, &pending)
-                .len();
+            report.late_dispatches += self.dispatch_late(tree, frame, path, &mut draft, &pending);
         }
         if !self.params.backward_search {
             report.steered += self.steer_hidden(parent, &mut draft);
