@@ -2,7 +2,8 @@
 //! from side to side and steps down at each edge, dropping bombs. Hits explode and score
 //! (10, 20 or 30 by row); a bomb costs a life; three lives, and the game is over when they are
 //! gone or the invaders reach the ship. A cleared formation is followed by a new one flying in
-//! from the top. The ship, the formation and the falling bombs move by pixel trajectory
+//! from the top; once few invaders are left the game tells the engine where the next wave
+//! will appear (`Game::anticipated`), so hidden drones wait there. The ship, the formation and the falling bombs move by pixel trajectory
 //! tracking (they are slower than a drone); the fast one-pixel bullet hops.
 //!
 //! Tree size: a decision every 6 ticks with 3 options (stay, left, right), and a fourth, fire,
@@ -40,6 +41,8 @@ const FORMATION_TOP: f32 = 22.0;
 /// Rows a new wave flies down before it starts marching.
 const ENTRY: f32 = 12.0;
 const ENTRY_SPEED: f32 = 0.3;
+/// Invaders left from which the next wave is anticipated (see [`Game::anticipated`]).
+const ANTICIPATE_LEFT: usize = 6;
 /// An invader this low has reached the ship.
 const LANDED: f32 = SHIP_Y + 3.0;
 const LIVES: i64 = 3;
@@ -106,8 +109,10 @@ fn invader_sprite(row: usize) -> (Arc<Sprite>, i64) {
 }
 
 impl Invaders {
-    fn spawn_wave(world: &mut World, lift: f32) {
+    /// A wave's invaders, `lift` rows above their marching place.
+    fn wave(lift: f32) -> Vec<Entity> {
         let (columns, rows) = FORMATION;
+        let mut wave = Vec::with_capacity(columns * rows);
         for r in 0..rows {
             let (sprite, points) = invader_sprite(r);
             for c in 0..columns {
@@ -118,8 +123,15 @@ impl Invaders {
                 let mut invader =
                     Entity::new(INVADER, at, sprite.clone(), Motion::Tracked).with_collider();
                 invader.state = points;
-                world.spawn(invader);
+                wave.push(invader);
             }
+        }
+        wave
+    }
+
+    fn spawn_wave(world: &mut World, lift: f32) {
+        for invader in Self::wave(lift) {
+            world.spawn(invader);
         }
     }
 
@@ -381,6 +393,16 @@ impl Game for Invaders {
         Self::move_ship(world, chosen);
         Self::march(world);
         Self::drop_bombs(world);
+    }
+
+    /// The next wave, as it will first show, once no more than [`ANTICIPATE_LEFT`] invaders
+    /// of this one are left: it appears whole, a hundred pixels at once, a second after the
+    /// last invader falls.
+    fn anticipated(&self, world: &World) -> Vec<Entity> {
+        if world.game_over || world.with_tag(INVADER).len() > ANTICIPATE_LEFT {
+            return Vec::new();
+        }
+        Self::wave(ENTRY)
     }
 
     fn on_collision(&self, world: &mut World, a: EntityId, b: EntityId) {

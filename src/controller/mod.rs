@@ -308,7 +308,8 @@ fn rehearse(
 /// drones will be needed before those frames enter the tree: the frame tree sees 1.2 s ahead,
 /// and a hidden drone 10 m away needs longer than that to get there. The planner's supply
 /// sends idle hidden drones towards what the forecast finds (as towards pixels it failed to
-/// serve).
+/// serve), and keeps drones waiting where the game anticipates sprites no option played on
+/// the default shows (see [`Game::anticipated`]).
 struct Forecast {
     game: Arc<dyn Game>,
     world: World,
@@ -316,16 +317,49 @@ struct Forecast {
     reach: f32,
 }
 
+/// What a [`Forecast`] finds: pixels needing fresh drones past the frame tree, and where the
+/// pixels the game anticipates will be.
+struct ForecastDemand {
+    fresh: Vec<glam::Vec3>,
+    anticipated: Vec<glam::Vec3>,
+}
+
 impl Forecast {
-    fn run(&self) -> Result<Vec<glam::Vec3>, EngineError> {
-        fresh_pixels(
+    fn run(&self) -> Result<ForecastDemand, EngineError> {
+        let fresh = fresh_pixels(
             self.game.as_ref(),
             &self.world,
             &self.canvas,
             self.reach,
             FORECAST_TICKS,
             |d| d.default,
-        )
+        )?;
+        Ok(ForecastDemand {
+            fresh,
+            anticipated: self.anticipated_pixels()?,
+        })
+    }
+
+    /// The pixels of the game's anticipated entities, drawn alone on the canvas.
+    fn anticipated_pixels(&self) -> Result<Vec<glam::Vec3>, EngineError> {
+        let entities = self.game.anticipated(&self.world);
+        if entities.is_empty() {
+            return Ok(Vec::new());
+        }
+        let (columns, rows) = self.world.canvas();
+        let mut scratch = World::new(columns, rows, 0);
+        scratch.tick = self.world.tick;
+        for entity in entities {
+            scratch.spawn(entity);
+        }
+        let (frame, _) = self
+            .canvas
+            .rasterize(&scratch)
+            .map_err(|source| EngineError::Frame {
+                tick: scratch.tick,
+                source,
+            })?;
+        Ok(frame.pixels().iter().map(|p| p.position).collect())
     }
 }
 
@@ -1084,8 +1118,9 @@ impl Engine {
         let forecast = self.forecast_job();
         let (forecast, report) =
             rayon::join(|| forecast.map(|job| job.run()), || self.replan(paused));
-        if let Some(Ok(points)) = forecast {
-            self.planner.note_forecast(&points);
+        if let Some(Ok(demand)) = forecast {
+            self.planner.note_forecast(&demand.fresh);
+            self.planner.anticipate(&demand.anticipated);
         }
         self.stats
             .planning_ms

@@ -66,6 +66,16 @@ pub trait Game: Send + Sync {
     fn autoplay(&self, _world: &World, decision: &Decision, roll: u64) -> usize {
         (roll % decision.options.len().max(1) as u64) as usize
     }
+    /// Entities the game expects to show soon that the frame tree cannot foresee yet, because
+    /// they wait on something the player has still to do — the next wave, once the last
+    /// invaders of this one are nearly down. Where they are drawn, the engine keeps hidden
+    /// drones waiting, so that a whole sprite appearing at once finds its drones a step away;
+    /// the frame tree sees a second ahead, and fetching a hundred drones from across the sky
+    /// takes longer. Asked every few ticks of the world at the end of the planned frames;
+    /// the default: nothing anticipated.
+    fn anticipated(&self, _world: &World) -> Vec<Entity> {
+        Vec::new()
+    }
     /// This game with its scene sized for a swarm of `drones`, where the scene scales (the
     /// command line's `--drones N` asks for it); `None`, the default: one scene, flown with
     /// whatever swarm is given.

@@ -394,3 +394,99 @@ fn a_hold_keeps_every_drone_still_and_lit_and_the_game_and_its_buffer_waiting() 
     let report = e.verify_flight();
     assert!(report.is_clean(), "{}", report.verdict_line());
 }
+
+/// The slider with a wall it anticipates in the top right corner (`Game::anticipated`), never
+/// shown: the game would show it whole once the player did something the frame tree cannot
+/// foresee yet.
+struct Herald {
+    anticipates: bool,
+}
+
+impl Herald {
+    /// The anticipated wall's cells: columns 21–28, rows 11–13.
+    const WALL: (Vec2, i32, i32) = (Vec2::new(21.0, 11.0), 8, 3);
+}
+
+impl Game for Herald {
+    fn name(&self) -> &'static str {
+        "herald"
+    }
+    fn title(&self) -> &'static str {
+        "Herald"
+    }
+    fn description(&self) -> &'static str {
+        "a block, and a wall to come"
+    }
+    fn canvas_size(&self) -> (u32, u32) {
+        (32, 16)
+    }
+    fn default_drones(&self) -> usize {
+        120
+    }
+    fn init(&self, world: &mut World) {
+        Slider.init(world)
+    }
+    fn decision(&self, world: &World) -> Option<Decision> {
+        Slider.decision(world)
+    }
+    fn update(&self, world: &mut World, chosen: Option<&'static str>) {
+        Slider.update(world, chosen)
+    }
+    fn key_bindings(&self) -> Vec<KeyBinding> {
+        Slider.key_bindings()
+    }
+    fn anticipated(&self, _world: &World) -> Vec<Entity> {
+        if !self.anticipates {
+            return Vec::new();
+        }
+        let (at, w, h) = Herald::WALL;
+        let sprite = Arc::new(Sprite::rect(w, h, Rgb::new(255, 80, 80)));
+        vec![Entity::new(Tag::Enemy, at, sprite, Motion::Tracked)]
+    }
+}
+
+/// Dark drones behind the herald's wall (within a cell of it, seen along the display normal)
+/// after 8 s of the game with nobody playing.
+fn dark_drones_behind_the_wall(anticipates: bool) -> usize {
+    let config = EngineConfig {
+        drones: 120,
+        seed: 5,
+        buffer_depth: 8,
+        lead_in_ticks: 4,
+        planner: swarmcade::planner::PlannerParams {
+            work_budget: Some(60_000),
+            ..Default::default()
+        },
+        ..EngineConfig::default()
+    };
+    let mut e = Engine::new(Arc::new(Herald { anticipates }), config).expect("the herald plans");
+    for _ in 0..80 {
+        e.tick();
+    }
+    let (at, w, h) = Herald::WALL;
+    let lo = e.canvas().to_sky(at - Vec2::ONE);
+    let hi = e.canvas().to_sky(at + Vec2::new(w as f32, h as f32));
+    let show = e.show();
+    let t = show.end_time();
+    show.drones
+        .iter()
+        .filter(|d| d.color_at(t).is_dark())
+        .map(|d| d.path.position_at(t))
+        .filter(|p| p.x >= lo.x && p.x <= hi.x && p.z >= lo.z && p.z <= hi.z)
+        .count()
+}
+
+#[test]
+fn hidden_drones_wait_behind_what_the_game_anticipates() {
+    let wall = (Herald::WALL.1 * Herald::WALL.2) as usize;
+    let anticipated = dark_drones_behind_the_wall(true);
+    let unannounced = dark_drones_behind_the_wall(false);
+    assert!(
+        anticipated >= wall * 3 / 4,
+        "{anticipated} dark drones wait behind the {wall}-pixel wall announced"
+    );
+    assert!(
+        anticipated >= unannounced + wall / 2,
+        "announced {anticipated}, unannounced {unannounced} dark drones behind the wall"
+    );
+}

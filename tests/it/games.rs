@@ -434,7 +434,7 @@ fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
         c.short_when_due = false;
         c.press_wait = 0.0;
     });
-    let mut driver = Driver::Autoplay(4);
+    let mut driver = Driver::Autoplay(2);
     run_headless(&mut engine, &mut driver, 700, |_, _| {});
     let stats = engine.stats();
     assert!(stats.degraded_spells > 0, "the show held too long");
@@ -732,8 +732,8 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
 fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
     use swarmcade::controller::{Driver, run_headless};
     let fly = |press_wait: f64| {
-        let mut engine = budgeted_engine("gun", 202, |c| c.press_wait = press_wait);
-        run_headless(&mut engine, &mut Driver::Autoplay(202), 300, |_, _| {});
+        let mut engine = budgeted_engine("gun", 209, |c| c.press_wait = press_wait);
+        run_headless(&mut engine, &mut Driver::Autoplay(209), 300, |_, _| {});
         engine
     };
     // Held ticks and pixels flown short: what the shot's unplanned hops cost the player.

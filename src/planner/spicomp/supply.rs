@@ -7,10 +7,11 @@
 //! to serve lately, and what its forecast past the frame tree finds.
 //!
 //! The display is divided into square bins; each wants a share of the idle hidden drones in
-//! proportion to its demand. A parked drone in a bin holding more than its share
-//! steps back out of the parking plane into the lane behind it, crosses that lane at full
-//! speed to the nearest bin short of its share, and steps forward into the parking plane
-//! there. Every move is checked against the step's other motions; a drone that cannot move
+//! proportion to its demand, and one drone for each pixel the game anticipates (a wave about
+//! to appear whole). Each call binds drones to bins: a parked drone in a bin holding more
+//! than its share is bound for the nearest bin still short once the drones already bound
+//! for it are counted; it steps back out of the parking plane into the lane behind it,
+//! crosses that lane at full speed, and steps forward into the parking plane there. Every move is checked against the step's other motions; a drone that cannot move
 //! safely waits. A bin keeps a floor of idle drones whatever its demand: three next to the
 //! lit picture (where a sprite's next look or a shot needs them at once), one elsewhere.
 
@@ -31,25 +32,53 @@ const KEEP_NEAR_LIT: f32 = 3.0;
 /// (docs/experiments.md §6).
 const KEEP_AWAY_FROM_LIT: f32 = 1.0;
 
-/// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]).
+/// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]): which bin
+/// each moving drone is bound for.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Conveyor {
-    /// Bins short of their share, in a fixed order.
-    short: Vec<(i32, i32)>,
-    /// Bins over their share and over their floor ([`KEEP_NEAR_LIT`], [`KEEP_AWAY_FROM_LIT`]),
-    /// by how many drones.
-    surplus: FxHashMap<(i32, i32), f32>,
-    /// The short bins again, for lookups.
-    short_set: FxHashSet<(i32, i32)>,
+    /// The bin each drone on the move is bound for, by drone. A drone in the lane without
+    /// one steps back into the parking plane where it is.
+    goals: FxHashMap<u32, (i32, i32)>,
 }
 
-impl Conveyor {
-    /// The short bin whose centre is nearest `(u, v)` (the first in the fixed order on a
-    /// tie); `None` when no bin is short. Thousands of idle drones ask this in every frame,
-    /// so it looks in rings of bins around the point's own out to where no bin can be
-    /// nearer than the best found (a scan of every short bin for each drone was a fifth of
-    /// all planning at 16,000 drones), and scans the list only where it is the shorter.
-    fn nearest_short(&self, (u, v): (f32, f32)) -> Option<(i32, i32)> {
+/// Bins short of their share, nearest first to whoever asks, and how many drones each still
+/// wants; a bin leaves the set once drones enough are bound for it.
+#[derive(Clone, Debug, Default)]
+struct ShortBins {
+    /// The short bins, in no particular order (ties are broken by the bins themselves).
+    list: Vec<(i32, i32)>,
+    /// The short bins again, for lookups, with the drones each still wants.
+    wants: FxHashMap<(i32, i32), f32>,
+}
+
+impl ShortBins {
+    fn new(mut wants: FxHashMap<(i32, i32), f32>) -> ShortBins {
+        wants.retain(|_, w| *w >= 1.0);
+        let mut list: Vec<(i32, i32)> = wants.keys().copied().collect();
+        list.sort_unstable();
+        ShortBins { list, wants }
+    }
+
+    /// Binds one drone for `bin`: the bin leaves the set once it wants less than a drone.
+    fn bind(&mut self, bin: (i32, i32)) {
+        let Some(wanted) = self.wants.get_mut(&bin) else {
+            return;
+        };
+        *wanted -= 1.0;
+        if *wanted < 1.0 {
+            self.wants.remove(&bin);
+            if let Some(k) = self.list.iter().position(|&b| b == bin) {
+                self.list.swap_remove(k);
+            }
+        }
+    }
+
+    /// The short bin whose centre is nearest `(u, v)` (the least bin on a tie); `None` when
+    /// no bin is short. Thousands of idle drones ask this in a call, so it looks in rings of
+    /// bins around the point's own out to where no bin can be nearer than the best found (a
+    /// scan of every short bin for each drone was a fifth of all planning at 16,000 drones),
+    /// and scans the list only where it is the shorter.
+    fn nearest(&self, (u, v): (f32, f32)) -> Option<(i32, i32)> {
         let distance = |bin: (i32, i32)| {
             let (x, y) = bin_centre(bin);
             (x - u).hypot(y - v)
@@ -69,14 +98,14 @@ impl Conveyor {
             {
                 return best;
             }
-            if ((2 * r + 1) * (2 * r + 1)) as usize > self.short.len() {
+            if ((2 * r + 1) * (2 * r + 1)) as usize > self.list.len() {
                 break;
             }
-            for bin in ring(here, r).filter(|bin| self.short_set.contains(bin)) {
+            for bin in ring(here, r).filter(|bin| self.wants.contains_key(bin)) {
                 best = Some(best.map_or(bin, |b| closer(b, bin)));
             }
         }
-        let (&first, rest) = self.short.split_first()?;
+        let (&first, rest) = self.list.split_first()?;
         Some(rest.iter().fold(first, |best, &bin| closer(best, bin)))
     }
 }
@@ -102,7 +131,15 @@ pub(super) struct DemandMap {
     /// frame tree found ([`Spicomp::note_forecast`]), fading with each call.
     unserved: FxHashMap<(i32, i32), f32>,
     unserved_total: f32,
+    /// Pixels the game anticipates ([`Spicomp::anticipate`]) per bin: each wants a drone
+    /// waiting of its own, until the game anticipates something else.
+    anticipated: FxHashMap<(i32, i32), f32>,
+    anticipated_total: f32,
 }
+
+/// Most of the idle hidden drones that pixels the game anticipates may claim: the rest stay
+/// spread by the demand the frame tree's games have now (shots, bombs, sprites changing).
+const MAX_ANTICIPATED_SHARE: f32 = 0.5;
 
 /// Weight a pixel of the forecast past the frame tree adds to its bin (fading likewise; as a
 /// pixel unserved: half of it was measured too, and did no better).
@@ -151,7 +188,7 @@ impl DemandMap {
         self.unserved_total = self.unserved.values().sum();
     }
 
-    /// The bins with any demand.
+    /// The bins with any demand, rehearsed, fading or anticipated, each once.
     fn bins(&self) -> impl Iterator<Item = (i32, i32)> + '_ {
         self.weights
             .keys()
@@ -160,7 +197,23 @@ impl DemandMap {
                     .keys()
                     .filter(|b| !self.weights.contains_key(b)),
             )
+            .chain(
+                self.anticipated
+                    .keys()
+                    .filter(|b| !self.weights.contains_key(b) && !self.unserved.contains_key(b)),
+            )
             .copied()
+    }
+
+    /// How many of `hidden` idle drones the anticipated pixels claim, and how many of them
+    /// each anticipated pixel gets (one, or fewer where they would claim more than
+    /// [`MAX_ANTICIPATED_SHARE`] of the drones).
+    fn anticipated_claim(&self, hidden: f32) -> (f32, f32) {
+        if self.anticipated_total <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let claimed = self.anticipated_total.min(hidden * MAX_ANTICIPATED_SHARE);
+        (claimed, claimed / self.anticipated_total)
     }
 }
 
@@ -223,6 +276,22 @@ impl Spicomp {
         self.add_fading_demand(pixels, FORECAST_WEIGHT);
     }
 
+    /// Where the game anticipates pixels the frame tree cannot foresee yet (see
+    /// [`crate::game::Game::anticipated`]): each keeps an idle hidden drone waiting in its
+    /// bin, until the next call replaces them (an empty list ends the wait).
+    pub fn anticipate(&mut self, pixels: &[Vec3]) {
+        let (a, b) = self.lateral_axes();
+        self.demand.anticipated.clear();
+        for &p in pixels {
+            *self
+                .demand
+                .anticipated
+                .entry(bin_of((p.dot(a), p.dot(b))))
+                .or_default() += 1.0;
+        }
+        self.demand.anticipated_total = pixels.len() as f32;
+    }
+
     /// The demand given to [`Spicomp::set_demand`].
     pub fn demand_points(&self) -> &[Vec3] {
         &self.demand.points
@@ -239,54 +308,122 @@ impl Spicomp {
     }
 
     /// Takes stock for this planning call, from the frame shown now: each bin's idle hidden
-    /// drones against its share, the bins short of their share, and where the drones of each
-    /// bin over its share go. Frames planned in the call move drones by it (the stock moves
-    /// little within the 1.2 s a call plans ahead, and counting it per frame cost more than
-    /// the rest of the planning).
+    /// drones parked against its share, and which bin each drone on the move is bound for —
+    /// the drones already in the lane first, then those of the bins over their share — each
+    /// to the nearest bin still short once the drones bound for it before are counted.
+    /// Frames planned in the call move drones by it (the stock moves little within the 1.2 s a
+    /// call plans ahead, and counting it per frame cost more than the rest of the planning).
+    ///
+    /// Binding each drone replaced sending every drone to the nearest short bin: nothing
+    /// counted the drones already on their way, so a flock went to the same few bins, filled
+    /// them past their share and left again, and a third of the idle drones of an invaders
+    /// game were in the lane at any time while the bins they were wanted in stayed bare.
     pub(super) fn take_stock(&mut self, root: FrameId) {
-        self.conveyor = Conveyor::default();
-        if self.params.transit.is_none() || self.demand.total() <= 0.0 {
+        let before = std::mem::take(&mut self.conveyor).goals;
+        let no_demand = self.demand.total() <= 0.0 && self.demand.anticipated_total <= 0.0;
+        if self.params.transit.is_none() || no_demand {
             return;
         }
         let Some(plan) = self.plan.get(root) else {
             return;
         };
         let (a, b) = self.lateral_axes();
-        let mut supply: FxHashMap<(i32, i32), f32> = FxHashMap::default();
+        let bin_at = |p: Vec3| bin_of((p.dot(a), p.dot(b)));
+        let mut parked: FxHashMap<(i32, i32), f32> = FxHashMap::default();
+        let mut in_lane: Vec<u32> = Vec::new();
         let mut hidden = 0usize;
         for (i, &p) in plan.positions.iter().enumerate() {
-            if self.in_stock(plan, i) {
-                *supply.entry(bin_of((p.dot(a), p.dot(b)))).or_default() += 1.0;
-                hidden += 1;
+            if !self.in_stock(plan, i) {
+                continue;
+            }
+            hidden += 1;
+            if self.is_parked(p) {
+                *parked.entry(bin_at(p)).or_default() += 1.0;
+            } else {
+                in_lane.push(i as u32);
             }
         }
-        let share = hidden as f32 / self.demand.total();
-        let wanted = |bin: (i32, i32)| self.demand.weight(bin) * share;
-        let mut short: Vec<(i32, i32)> = self
-            .demand
-            .bins()
-            .filter(|&bin| wanted(bin) - supply.get(&bin).copied().unwrap_or(0.0) >= 1.0)
-            .collect();
-        short.sort_unstable();
-        let near_lit =
-            lit_neighbourhood(plan.lit_positions().map(|p| bin_of((p.dot(a), p.dot(b)))));
+        let (claimed, per_anticipated) = self.demand.anticipated_claim(hidden as f32);
+        let total = self.demand.total();
+        let share = if total > 0.0 {
+            (hidden as f32 - claimed) / total
+        } else {
+            0.0
+        };
+        let wanted = |bin: (i32, i32)| {
+            self.demand.weight(bin) * share
+                + self.demand.anticipated.get(&bin).copied().unwrap_or(0.0) * per_anticipated
+        };
+        let mut short = ShortBins::new(
+            self.demand
+                .bins()
+                .map(|bin| (bin, wanted(bin) - parked.get(&bin).copied().unwrap_or(0.0)))
+                .collect(),
+        );
+        let near_lit = lit_neighbourhood(plan.lit_positions().map(bin_at));
+        // Pixels anticipated outrank the floor away from the lit picture: that floor holds
+        // one drone in nearly every bin, and with it kept few drones were free to go (an
+        // invaders wave's bins gained 8 drones in 5 s of the 135 wanted).
+        let keep_away = if claimed > 0.0 {
+            0.0
+        } else {
+            KEEP_AWAY_FROM_LIT
+        };
         let keep = |bin: (i32, i32)| {
             if near_lit.contains(&bin) {
                 KEEP_NEAR_LIT
             } else {
-                KEEP_AWAY_FROM_LIT
+                keep_away
             }
         };
-        let surplus = supply
+        let mut surplus: FxHashMap<(i32, i32), f32> = parked
             .iter()
             .map(|(&bin, &n)| (bin, n - wanted(bin).max(keep(bin))))
             .filter(|&(_, extra)| extra >= 1.0)
             .collect();
-        self.conveyor = Conveyor {
-            short_set: short.iter().copied().collect(),
-            short,
-            surplus,
-        };
+        let leaving = (0..plan.positions.len() as u32).filter(|&i| {
+            let p = plan.positions[i as usize];
+            if !self.in_stock(plan, i as usize) || !self.is_parked(p) {
+                return false;
+            }
+            let Some(extra) = surplus.get_mut(&bin_at(p)).filter(|e| **e >= 1.0) else {
+                return false;
+            };
+            *extra -= 1.0;
+            true
+        });
+        let movers: Vec<u32> = in_lane.iter().copied().chain(leaving).collect();
+        let mut goals = FxHashMap::default();
+        // A drone on its way keeps its bin while that bin still wants it (rebound each call
+        // to the nearest instead, the jumper's frames short over the sweep were 1,504, not
+        // 1,342).
+        for &i in &in_lane {
+            if let Some(&goal) = before.get(&i)
+                && short.wants.contains_key(&goal)
+            {
+                short.bind(goal);
+                goals.insert(i, goal);
+            }
+        }
+        let unbound: Vec<u32> = movers
+            .into_iter()
+            .filter(|i| !goals.contains_key(i))
+            .collect();
+        for i in unbound {
+            let p = plan.positions[i as usize];
+            let Some(goal) = short.nearest((p.dot(a), p.dot(b))) else {
+                break;
+            };
+            short.bind(goal);
+            goals.insert(i, goal);
+        }
+        self.conveyor = Conveyor { goals };
+    }
+
+    /// Whether a hidden drone at `p` is in the parking plane (not in the lane behind it).
+    fn is_parked(&self, p: Vec3) -> bool {
+        let parking = self.params.transit.map_or(f32::INFINITY, |t| t.parking);
+        p.dot(self.display_normal()) < parking + 0.05
     }
 
     /// Whether drone `i` counts in the stock at `plan`'s frame: working, dark, and at or
@@ -298,23 +435,22 @@ impl Spicomp {
             && plan.positions[i].dot(self.display_normal()) >= parking - 0.05
     }
 
-    /// Moves idle hidden drones one step along the conveyor. Returns how many moved.
+    /// Moves idle hidden drones one step along the conveyor: out of the parking plane into
+    /// the lane, across it towards the bin each is bound for, and back into the parking plane
+    /// there (or where it is, bound nowhere). Returns how many moved.
     pub(super) fn convey_idle(&self, parent: FrameId, draft: &mut Draft) -> usize {
         let Some(transit) = self.params.transit else {
             return 0;
         };
-        if self.conveyor.short.is_empty() {
+        if self.conveyor.goals.is_empty() {
             return 0;
         }
         let parent_plan = self.plan.get(parent).expect("parent planned");
         let positions = &parent_plan.positions;
         let normal = self.display_normal();
         let (a, b) = self.lateral_axes();
-        let lateral = |p: Vec3| (p.dot(a), p.dot(b));
         let parking = transit.parking;
         let lane = parking + transit.offset;
-        // Drones leaving each bin over its share in this frame.
-        let mut leaving: FxHashMap<(i32, i32), f32> = FxHashMap::default();
         let reach = self.limits.reach(self.step) * self.params.reach_margin;
         let clearance = self.clearance();
         let mut moved = 0;
@@ -324,25 +460,18 @@ impl Spicomp {
             }
             let at = positions[i];
             let depth = at.dot(normal);
-            let (u, v) = lateral(at);
-            let here = bin_of((u, v));
-            let parked = depth < parking + 0.05;
-            if parked {
-                let extra = self.conveyor.surplus.get(&here).copied().unwrap_or(0.0);
-                let gone = leaving.get(&here).copied().unwrap_or(0.0);
-                if extra - gone < 1.0 {
-                    continue; // where it is wanted, or where it is no more than the share
-                }
-            }
-            if draft.awaits_hop(at) {
+            let parked = self.is_parked(at);
+            let goal = self.conveyor.goals.get(&(i as u32));
+            if (parked && goal.is_none()) || draft.awaits_hop(at) {
                 continue;
             }
-            let Some(goal) = self.conveyor.nearest_short((u, v)) else {
-                break;
-            };
-            let (gu, gv) = bin_centre(goal);
-            let across = a * (gu - u) + b * (gv - v);
-            let arrived = goal == here || across.length() < BIN / 2.0;
+            let (u, v) = (at.dot(a), at.dot(b));
+            let across = goal.map_or(Vec3::ZERO, |&goal| {
+                let (gu, gv) = bin_centre(goal);
+                a * (gu - u) + b * (gv - v)
+            });
+            let arrived =
+                goal.is_none_or(|&goal| goal == bin_of((u, v))) || across.length() < BIN / 2.0;
             let to = if parked {
                 if arrived {
                     continue;
@@ -383,9 +512,6 @@ impl Spicomp {
                 draft.own.set(i, true);
                 draft.loose.set(i, true);
                 moved += 1;
-                if parked {
-                    *leaving.entry(here).or_default() += 1.0;
-                }
             }
         }
         moved
@@ -414,11 +540,7 @@ mod tests {
                 .collect();
             short.sort_unstable();
             short.dedup();
-            let conveyor = Conveyor {
-                short_set: short.iter().copied().collect(),
-                short: short.clone(),
-                surplus: FxHashMap::default(),
-            };
+            let bins = ShortBins::new(short.iter().map(|&bin| (bin, 1.0)).collect());
             for _ in 0..20 {
                 let at = (
                     rng.random_range(-60.0..60.0) * BIN / 2.0,
@@ -430,9 +552,29 @@ mod tests {
                     let dy = (cy.0 - at.0).hypot(cy.1 - at.1);
                     dx.total_cmp(&dy)
                 });
-                assert_eq!(conveyor.nearest_short(at), scan, "case {case} at {at:?}");
+                assert_eq!(bins.nearest(at), scan, "case {case} at {at:?}");
             }
         }
-        assert_eq!(Conveyor::default().nearest_short((0.0, 0.0)), None);
+        assert_eq!(ShortBins::default().nearest((0.0, 0.0)), None);
+    }
+
+    /// A bin short of two drones takes two and then leaves the set, so the third drone asking
+    /// is bound for the next nearest bin, and none once every bin has its drones.
+    #[test]
+    fn a_short_bin_takes_the_drones_it_wants_and_no_more() {
+        let wants = [((0, 0), 2.4), ((3, 0), 1.0), ((9, 9), 0.5)];
+        let mut bins = ShortBins::new(wants.into_iter().collect());
+        let near_first = bin_centre((0, 0));
+        assert_eq!(bins.nearest(near_first), Some((0, 0)));
+        bins.bind((0, 0));
+        assert_eq!(bins.nearest(near_first), Some((0, 0)));
+        bins.bind((0, 0));
+        assert_eq!(bins.nearest(near_first), Some((3, 0)), "(0, 0) has its two");
+        bins.bind((3, 0));
+        assert_eq!(
+            bins.nearest(near_first),
+            None,
+            "(9, 9) never wanted a whole drone"
+        );
     }
 }
