@@ -3,8 +3,9 @@
 //! (10, 20 or 30 by row); a bomb costs a life; three lives, and the game is over when they are
 //! gone or the invaders reach the ship. A cleared formation is followed by a new one flying in
 //! from the top; once few invaders are left the game tells the engine where the next wave
-//! will appear (`Game::anticipated`), so hidden drones wait there. The ship, the formation and the falling bombs move by pixel trajectory
-//! tracking (they are slower than a drone); the fast one-pixel bullet hops.
+//! will appear (`Game::anticipated`), so hidden drones wait there. The ship, the formation and
+//! the falling bombs move by pixel trajectory tracking (they are slower than a drone); the fast
+//! one-pixel bullet hops.
 //!
 //! Tree size: a decision every 6 ticks with 3 options (stay, left, right), and a fourth, fire,
 //! while the gun is loaded (one shot in flight at a time, about 14 ticks). A 12-tick buffer

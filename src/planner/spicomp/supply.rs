@@ -11,9 +11,11 @@
 //! to appear whole). Each call binds drones to bins: a parked drone in a bin holding more
 //! than its share is bound for the nearest bin still short once the drones already bound
 //! for it are counted; it steps back out of the parking plane into the lane behind it,
-//! crosses that lane at full speed, and steps forward into the parking plane there. Every move is checked against the step's other motions; a drone that cannot move
-//! safely waits. A bin keeps a floor of idle drones whatever its demand: three next to the
-//! lit picture (where a sprite's next look or a shot needs them at once), one elsewhere.
+//! crosses that lane at full speed, and steps forward into the parking plane there. Every
+//! move is checked against the step's other motions; a drone that cannot move safely waits.
+//! A bin keeps a floor of idle drones whatever its demand: three next to the
+//! lit picture (where a sprite's next look or a shot needs them at once), one elsewhere (none
+//! while the game anticipates pixels).
 
 use super::*;
 
@@ -237,6 +239,21 @@ fn bin_of((u, v): (f32, f32)) -> (i32, i32) {
     ((u / BIN).floor() as i32, (v / BIN).floor() as i32)
 }
 
+/// Adds `weight` to the bin of each of `pixels` (lateral coordinates along `a` and `b`), and
+/// to `total` as often.
+fn add_per_bin(
+    bins: &mut FxHashMap<(i32, i32), f32>,
+    total: &mut f32,
+    pixels: &[Vec3],
+    (a, b): (Vec3, Vec3),
+    weight: f32,
+) {
+    for &p in pixels {
+        *bins.entry(bin_of((p.dot(a), p.dot(b)))).or_default() += weight;
+        *total += weight;
+    }
+}
+
 fn bin_centre((a, b): (i32, i32)) -> (f32, f32) {
     ((a as f32 + 0.5) * BIN, (b as f32 + 0.5) * BIN)
 }
@@ -259,15 +276,15 @@ impl Spicomp {
         if pixels.is_empty() || self.demand.total <= 0.0 {
             return;
         }
-        let (a, b) = self.lateral_axes();
-        for &p in pixels {
-            *self
-                .demand
-                .unserved
-                .entry(bin_of((p.dot(a), p.dot(b))))
-                .or_default() += weight;
-            self.demand.unserved_total += weight;
-        }
+        let axes = self.lateral_axes();
+        let demand = &mut self.demand;
+        add_per_bin(
+            &mut demand.unserved,
+            &mut demand.unserved_total,
+            pixels,
+            axes,
+            weight,
+        );
     }
 
     /// Pixels needing fresh drones that the game will show past the frame tree (a forecast
@@ -280,16 +297,17 @@ impl Spicomp {
     /// [`crate::game::Game::anticipated`]): each keeps an idle hidden drone waiting in its
     /// bin, until the next call replaces them (an empty list ends the wait).
     pub fn anticipate(&mut self, pixels: &[Vec3]) {
-        let (a, b) = self.lateral_axes();
-        self.demand.anticipated.clear();
-        for &p in pixels {
-            *self
-                .demand
-                .anticipated
-                .entry(bin_of((p.dot(a), p.dot(b))))
-                .or_default() += 1.0;
-        }
-        self.demand.anticipated_total = pixels.len() as f32;
+        let axes = self.lateral_axes();
+        let demand = &mut self.demand;
+        demand.anticipated.clear();
+        demand.anticipated_total = 0.0;
+        add_per_bin(
+            &mut demand.anticipated,
+            &mut demand.anticipated_total,
+            pixels,
+            axes,
+            1.0,
+        );
     }
 
     /// The demand given to [`Spicomp::set_demand`].
@@ -330,19 +348,22 @@ impl Spicomp {
         let (a, b) = self.lateral_axes();
         let bin_at = |p: Vec3| bin_of((p.dot(a), p.dot(b)));
         let mut parked: FxHashMap<(i32, i32), f32> = FxHashMap::default();
+        // Parked drones with their bins, and drones in the lane, each in drone order.
+        let mut parked_drones: Vec<(u32, (i32, i32))> = Vec::new();
         let mut in_lane: Vec<u32> = Vec::new();
-        let mut hidden = 0usize;
         for (i, &p) in plan.positions.iter().enumerate() {
             if !self.in_stock(plan, i) {
                 continue;
             }
-            hidden += 1;
             if self.is_parked(p) {
-                *parked.entry(bin_at(p)).or_default() += 1.0;
+                let bin = bin_at(p);
+                *parked.entry(bin).or_default() += 1.0;
+                parked_drones.push((i as u32, bin));
             } else {
                 in_lane.push(i as u32);
             }
         }
+        let hidden = parked_drones.len() + in_lane.len();
         let (claimed, per_anticipated) = self.demand.anticipated_claim(hidden as f32);
         let total = self.demand.total();
         let share = if total > 0.0 {
@@ -381,18 +402,12 @@ impl Spicomp {
             .map(|(&bin, &n)| (bin, n - wanted(bin).max(keep(bin))))
             .filter(|&(_, extra)| extra >= 1.0)
             .collect();
-        let leaving = (0..plan.positions.len() as u32).filter(|&i| {
-            let p = plan.positions[i as usize];
-            if !self.in_stock(plan, i as usize) || !self.is_parked(p) {
-                return false;
-            }
-            let Some(extra) = surplus.get_mut(&bin_at(p)).filter(|e| **e >= 1.0) else {
-                return false;
-            };
+        // The first drones (by index) of each bin over its share leave it.
+        let leaving = parked_drones.iter().filter_map(|&(i, bin)| {
+            let extra = surplus.get_mut(&bin).filter(|e| **e >= 1.0)?;
             *extra -= 1.0;
-            true
+            Some(i)
         });
-        let movers: Vec<u32> = in_lane.iter().copied().chain(leaving).collect();
         let mut goals = FxHashMap::default();
         // A drone on its way keeps its bin while that bin still wants it (rebound each call
         // to the nearest instead, the jumper's frames short over the sweep were 1,504, not
@@ -405,9 +420,11 @@ impl Spicomp {
                 goals.insert(i, goal);
             }
         }
-        let unbound: Vec<u32> = movers
-            .into_iter()
+        let unbound: Vec<u32> = in_lane
+            .iter()
+            .copied()
             .filter(|i| !goals.contains_key(i))
+            .chain(leaving)
             .collect();
         for i in unbound {
             let p = plan.positions[i as usize];
