@@ -122,7 +122,10 @@ impl Default for EngineConfig {
             step: 0.1,
             limits: Limits::default(),
             canvas: None,
-            planner: PlannerParams::default(),
+            planner: PlannerParams {
+                short_when_unreachable: true,
+                ..PlannerParams::default()
+            },
             tick_budget: Duration::from_millis(100),
             tree_limit: 4000,
             verify_steps: true,
@@ -1204,9 +1207,9 @@ impl Engine {
     }
 
     /// Whether a press of `option` at the open decision `frame` waits: the future it chooses
-    /// runs out of plan sooner than the default's does (an unplanned frame in any of its
-    /// branches, earlier than the first one down the defaults, or the default's fully
-    /// planned), the press has not waited its longest yet, and the last replan did not run
+    /// runs out of whole plan sooner than the default's does (a frame unplanned or planned
+    /// short in any of its branches, earlier than the first one down the defaults, or the
+    /// default's planned whole), the press has not waited its longest yet, and the last replan did not run
     /// out of budget. Waiting then flies on the default, with more of its plan in hand,
     /// while the planner works on the pressed future. A planner out of budget is behind on
     /// every branch (16,000-drone shapes): there every press waited its longest and the
@@ -1223,12 +1226,23 @@ impl Engine {
                 < self.first_unplanned_on_path(self.tree.next(frame, decision.default))
     }
 
-    /// Tick of the earliest unplanned frame at or below `first` (u64::MAX if none).
+    /// Whether frame `f` has a plan that serves every one of its pixels. A frame planned short
+    /// of pixels no drone could reach in time (see
+    /// [`crate::planner::PlannerParams::short_when_unreachable`]) counts as unplanned for the
+    /// press that would choose it: waiting for it, the press gives the planner a later,
+    /// reachable version of the frame instead of a picture short.
+    fn planned_whole(&self, f: FrameId) -> bool {
+        self.planner
+            .frame_plan(f)
+            .is_some_and(|plan| plan.unassigned_pixels().next().is_none())
+    }
+
+    /// Tick of the earliest frame not planned whole at or below `first` (u64::MAX if none).
     fn first_unplanned_in_subtree(&self, first: Option<FrameId>) -> u64 {
         let mut earliest = u64::MAX;
         let mut stack: Vec<FrameId> = first.into_iter().collect();
         while let Some(f) = stack.pop() {
-            if self.planner.frame_plan(f).is_none() {
+            if !self.planned_whole(f) {
                 earliest = earliest.min(self.tree.node(f).tick);
                 continue;
             }
@@ -1237,11 +1251,12 @@ impl Engine {
         earliest
     }
 
-    /// Tick of the earliest unplanned frame from `first` down the defaults (u64::MAX if none).
+    /// Tick of the earliest frame not planned whole from `first` down the defaults (u64::MAX
+    /// if none).
     fn first_unplanned_on_path(&self, first: Option<FrameId>) -> u64 {
         let mut next = first;
         while let Some(f) = next.filter(|&f| self.tree.contains(f)) {
-            if self.planner.frame_plan(f).is_none() {
+            if !self.planned_whole(f) {
                 return self.tree.node(f).tick;
             }
             next = self.tree.next_effective(f);

@@ -47,6 +47,13 @@ pub struct PlannerParams {
     /// The backward search (RelocateHidden). Off: hidden drones are placed by the forward search
     /// alone, one step at a time (the paper's comparison).
     pub backward_search: bool,
+    /// With the backward search, a frame whose only unserved pixels no drone could reach by
+    /// the frame even flying straight at full speed is planned short at once (counted in
+    /// [`Spicomp::shortfalls`], drones sent on their way to what it misses) instead of
+    /// failing: a live show gains nothing by trying it again each tick until it is due, and the
+    /// frames below it wait. Off (the default), such a frame fails with
+    /// [`PlanError::Unreachable`], as a scenario that cannot be flown should.
+    pub short_when_unreachable: bool,
     /// `ε` in the sampling weight `1 / (D + ε)`, metres.
     pub epsilon: f32,
     /// Fraction of a step a drone holds a hopping pixel lit before it may move on.
@@ -93,6 +100,7 @@ impl Default for PlannerParams {
             trial_budget: None,
             work_budget: None,
             backward_search: true,
+            short_when_unreachable: false,
             epsilon: 0.05,
             hold_fraction: 0.6,
             reach_margin: 0.995,

@@ -90,6 +90,16 @@ fn random_tree(seed: u64, depth: u32, lead: u32) -> FrameTree {
 }
 
 fn planner_for(tree: &FrameTree, drones: usize, seed: u64) -> Result<Spicomp, PlanError> {
+    planner_with(tree, drones, seed, |_| {})
+}
+
+/// [`planner_for`] with its parameters changed by `tweak`.
+fn planner_with(
+    tree: &FrameTree,
+    drones: usize,
+    seed: u64,
+    tweak: impl FnOnce(&mut PlannerParams),
+) -> Result<Spicomp, PlanError> {
     let limits = Limits::default();
     let root = initial_formation(
         &tree.node(tree.root()).frame,
@@ -104,7 +114,7 @@ fn planner_for(tree: &FrameTree, drones: usize, seed: u64) -> Result<Spicomp, Pl
         1.6,
         seed,
     )?;
-    let params = PlannerParams {
+    let mut params = PlannerParams {
         seed,
         transit: Some(TransitPlane {
             normal: Vec3::Y,
@@ -115,6 +125,7 @@ fn planner_for(tree: &FrameTree, drones: usize, seed: u64) -> Result<Spicomp, Pl
         }),
         ..PlannerParams::default()
     };
+    tweak(&mut params);
     Ok(Spicomp::new(tree, root, limits, params))
 }
 
@@ -340,6 +351,60 @@ fn a_pixel_let_go_short_stays_short_only_until_a_drone_can_reach_it() {
         Err(PlanError::Unreachable { tick: 2, .. }) => {}
         other => panic!("the new dot at tick 2 must be served: {other:?}"),
     }
+}
+
+/// A live show lets a frame go short at once of a pixel no drone could reach by its time even
+/// flying straight (`short_when_unreachable`): the call succeeds, counts the frame short, and
+/// the frames after it are planned, the dot shown as soon as a drone can be there and for good
+/// after; the flight's only breaches are the dot's frames unshown. Without it the same tree is
+/// an error naming the frame, and nothing below it is planned.
+#[test]
+fn a_frame_no_drone_can_make_whole_goes_short_at_once_in_a_live_show() {
+    let mut tree = FrameTree::new(frame((0.0, 0.0), 2, 1, &[]), 0, 0.1);
+    let mut leaf = tree.root();
+    for tick in 1..=16 {
+        let tracking = rigid_tracking(if tick == 1 { 2 } else { 3 });
+        leaf = tree
+            .add_child(leaf, frame((0.0, 0.0), 2, 1, &[(8, 8)]), tracking)
+            .unwrap();
+    }
+    let mut strict = planner_for(&tree, 10, 1).unwrap();
+    match strict.plan(&tree) {
+        Err(PlanError::Unreachable { tick: 1, .. }) => {}
+        other => panic!("by default the frame at tick 1 fails: {other:?}"),
+    }
+    assert!(
+        strict.frame_plan(leaf).is_none(),
+        "nothing below it planned"
+    );
+
+    let mut live = planner_with(&tree, 10, 1, |p| p.short_when_unreachable = true).unwrap();
+    live.plan(&tree)
+        .expect("the frame goes short, the rest is planned");
+    assert!(live.shortfalls() >= 1, "the short frame is counted");
+    let path = tree.path_from_root(leaf);
+    let shown: Vec<bool> = path[1..]
+        .iter()
+        .map(|&f| live.frame_plan(f).unwrap().drone_of[2] != swarmcade::model::NO_DRONE)
+        .collect();
+    assert!(!shown[0], "no drone reaches the dot by tick 1");
+    let first = shown.iter().position(|&s| s).expect("the dot is shown");
+    assert!(first <= 5, "shown from tick {}: {shown:?}", first + 1);
+    assert!(shown[first..].iter().all(|&s| s), "for good: {shown:?}");
+    let branch = &tree.branches()[0];
+    let show = branch_show(&tree, live.contingency_plan(), branch, *live.limits(), 0.06)
+        .expect("every frame planned");
+    let options = VerifyOptions {
+        tracking: branch_tracking(&tree, branch),
+        ..VerifyOptions::default()
+    };
+    let counts = verify(&show, &options).counts;
+    let missing = counts.get(BreachKind::MissingPixel);
+    assert_eq!(missing, first, "{counts:?}");
+    assert_eq!(
+        counts.total(),
+        missing + counts.get(BreachKind::TrackingLeft)
+    );
 }
 
 /// An idle dark drone standing in the display plane right next to where a pixel appears is

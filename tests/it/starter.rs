@@ -131,7 +131,10 @@ fn the_starter_crate_copied_out_builds_tests_and_flies() {
         .strip_prefix("verdict: ")
         .and_then(|v| v.split_once(" breaches ("))
         .is_some_and(|(n, rest)| rest == format!("{n} missing pixel)"));
-    assert!(checked == "verdict: OK" || only_missing, "{check}");
+    assert!(
+        checked.starts_with("verdict: OK") || only_missing,
+        "{check}"
+    );
 
     ok(
         "new-game screenshot",

@@ -2,6 +2,7 @@
 //! to the parent, the budgets, and the report of a frame that could not be planned.
 
 use super::*;
+use std::cell::RefCell;
 
 impl Spicomp {
     /// Plans every frame of `tree` that has no plan yet. Frames already planned keep their
@@ -204,6 +205,7 @@ impl Spicomp {
             upcoming: Arc::new(self.upcoming_hops(tree, frame)),
             excused: self.carried_short(tree, frame, &pixel_grid),
             pixel_grid,
+            hopeless: RefCell::default(),
         };
         let mut opening = None;
         let mut last_short = Vec::new();
@@ -415,8 +417,14 @@ impl Spicomp {
             }
         }
         // A frame going short: drones set off for what it misses, so the frames after it
-        // get them.
-        let short_anyway = accept_short || pending.iter().all(|&p| excused[p]);
+        // get them. A pixel no drone can reach by the frame, even flying straight at full
+        // speed, goes short at once: trying the frame again each tick until it is due (a
+        // second later) only left every frame below it unplanned and the drones that could
+        // make the next frames whole waiting.
+        let short_anyway = accept_short
+            || pending
+                .iter()
+                .all(|&p| excused[p] || self.may_go_short_at_once(tree, frame, path, trial, p));
         if !pending.is_empty() && short_anyway && self.params.backward_search {
             report.late_dispatches += self.dispatch_late(tree, frame, path, &mut draft, &pending);
         }
@@ -490,6 +498,82 @@ impl Spicomp {
         2.0 * std::f32::consts::SQRT_2 * self.limits.safe_distance * 1.05
     }
 
+    /// Whether pixel `pixel` may go short at once: it is hopeless, and the parameters say a
+    /// hopeless pixel lets its frame go short (see [`PlannerParams::short_when_unreachable`]).
+    fn may_go_short_at_once(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        setup: &TrialSetup,
+        pixel: usize,
+    ) -> bool {
+        self.params.backward_search
+            && self.params.short_when_unreachable
+            && self.is_hopeless(tree, frame, path, setup, pixel)
+    }
+
+    /// Whether no working drone, lit or dark, but for those the frame's tracked pixels hold,
+    /// could reach pixel `pixel` of
+    /// `frame` by its time, flying straight at full speed from its earliest free state on the
+    /// branch: a bound no motion can beat, so no trial of this frame can serve the pixel.
+    fn is_hopeless(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        setup: &TrialSetup,
+        pixel: usize,
+    ) -> bool {
+        let mut memo = setup.hopeless.borrow_mut();
+        if let Some(&answer) = memo.answers.get(&pixel) {
+            return answer;
+        }
+        let starts = memo
+            .starts
+            .get_or_insert_with(|| self.earliest_starts(tree, frame, path));
+        let target = tree.node(frame).frame.pixels()[pixel].position;
+        let t_frame = tree.time(frame);
+        let speed = self.limits.max_speed as f64;
+        let answer = starts
+            .iter()
+            .all(|&(at, ready)| ready + at.distance(target) as f64 / speed > t_frame + 1e-6);
+        memo.answers.insert(pixel, answer);
+        answer
+    }
+
+    /// Every working drone's earliest free state on the branch to `frame`: where it is, and
+    /// from when it may leave there (lost drones left out, and those its tracked pixels hold).
+    fn earliest_starts(
+        &self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+    ) -> Vec<(Vec3, f64)> {
+        let parent_plan = self
+            .plan
+            .get(*path.last().expect("path ends at the parent"))
+            .expect("parent planned");
+        let mut held = self.lost.clone();
+        for w in &tree.node(frame).tracking {
+            let drone = parent_plan.drone_of[w.start as usize];
+            if drone != NO_DRONE {
+                held.set(drone as usize, true);
+            }
+        }
+        let earliest = self.earliest_free(tree, frame, path);
+        earliest
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| !held.get(i))
+            .map(|(i, &e)| {
+                let plan_j = self.plan.get(path[e as usize]).expect("path planned");
+                let ready = tree.time(path[e as usize]) + self.hold_after(plan_j, i);
+                (plan_j.positions[i], ready)
+            })
+            .collect()
+    }
+
     /// Builds the failure report for a frame that stayed short: which pixel, and the dark drone
     /// that could be there first (how far, and when).
     pub(super) fn unreachable_error(
@@ -551,6 +635,17 @@ pub(super) struct TrialSetup {
     upcoming: Arc<Upcoming>,
     pixel_grid: Arc<SpatialHash>,
     excused: Vec<bool>,
+    /// Pixels asked about so far, and whether no drone can reach them by the frame at all
+    /// (see [`Spicomp::is_hopeless`]); the same for every trial, so found once.
+    hopeless: RefCell<Hopeless>,
+}
+
+/// What [`Spicomp::is_hopeless`] has found for a frame: every working drone's earliest free
+/// state on the branch (where it is, and from when it may leave), and the answers per pixel.
+#[derive(Default)]
+struct Hopeless {
+    starts: Option<Vec<(Vec3, f64)>>,
+    answers: FxHashMap<usize, bool>,
 }
 
 /// A frame's trials all open the same way ([`Spicomp::open_draft`]): the first builds the
