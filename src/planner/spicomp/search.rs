@@ -205,7 +205,13 @@ impl Spicomp {
             upcoming: Arc::new(self.upcoming_hops(tree, frame)),
             excused: self.carried_short(tree, frame, &pixel_grid),
             pixel_grid,
-            hopeless: RefCell::default(),
+            hopeless: RefCell::new(Hopeless {
+                // Before any trial: a trial's relocations take drones on the branch, and a
+                // pixel is hopeless only if no drone of the committed plan could come.
+                starts: (self.params.short_when_unreachable && self.params.backward_search)
+                    .then(|| self.earliest_starts(tree, frame, &path)),
+                answers: FxHashMap::default(),
+            }),
         };
         let mut opening = None;
         let mut last_short = Vec::new();
@@ -424,7 +430,7 @@ impl Spicomp {
         let short_anyway = accept_short
             || pending
                 .iter()
-                .all(|&p| excused[p] || self.may_go_short_at_once(tree, frame, path, trial, p));
+                .all(|&p| excused[p] || self.may_go_short_at_once(tree, frame, trial, p));
         if !pending.is_empty() && short_anyway && self.params.backward_search {
             report.late_dispatches += self.dispatch_late(tree, frame, path, &mut draft, &pending);
         }
@@ -504,24 +510,22 @@ impl Spicomp {
         &self,
         tree: &FrameTree,
         frame: FrameId,
-        path: &[FrameId],
         setup: &TrialSetup,
         pixel: usize,
     ) -> bool {
         self.params.backward_search
             && self.params.short_when_unreachable
-            && self.is_hopeless(tree, frame, path, setup, pixel)
+            && self.is_hopeless(tree, frame, setup, pixel)
     }
 
     /// Whether no working drone, lit or dark, but for those the frame's tracked pixels hold,
-    /// could reach pixel `pixel` of
-    /// `frame` by its time, flying straight at full speed from its earliest free state on the
-    /// branch: a bound no motion can beat, so no trial of this frame can serve the pixel.
+    /// could reach pixel `pixel` of `frame` by its time, flying straight at full speed from its
+    /// earliest free state on the branch as committed before the frame's trials: a bound no
+    /// motion can beat, so no trial of this frame can serve the pixel.
     fn is_hopeless(
         &self,
         tree: &FrameTree,
         frame: FrameId,
-        path: &[FrameId],
         setup: &TrialSetup,
         pixel: usize,
     ) -> bool {
@@ -529,9 +533,9 @@ impl Spicomp {
         if let Some(&answer) = memo.answers.get(&pixel) {
             return answer;
         }
-        let starts = memo
-            .starts
-            .get_or_insert_with(|| self.earliest_starts(tree, frame, path));
+        let Some(starts) = &memo.starts else {
+            return false;
+        };
         let target = tree.node(frame).frame.pixels()[pixel].position;
         let t_frame = tree.time(frame);
         let speed = self.limits.max_speed as f64;
@@ -640,8 +644,9 @@ pub(super) struct TrialSetup {
     hopeless: RefCell<Hopeless>,
 }
 
-/// What [`Spicomp::is_hopeless`] has found for a frame: every working drone's earliest free
-/// state on the branch (where it is, and from when it may leave), and the answers per pixel.
+/// What [`Spicomp::is_hopeless`] works from for a frame: every working drone's earliest free
+/// state on the branch (where it is, and from when it may leave; `None` where the rule is
+/// off), and the answers per pixel so far.
 #[derive(Default)]
 struct Hopeless {
     starts: Option<Vec<(Vec3, f64)>>,
