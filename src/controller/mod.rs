@@ -716,6 +716,10 @@ impl Engine {
         };
         let mut params = config.planner.clone();
         params.seed = config.seed ^ 0x0051_c04b;
+        // A frame goes short at once of pixels no drone can reach only where frames may go
+        // short at all: not when holding first, nor when every frame must be flown whole.
+        params.short_when_unreachable &=
+            config.short_when_due && config.degrade_after_held.is_some();
         params.transit = Some(crate::planner::TransitPlane {
             normal: glam::Vec3::Y,
             offset: canvas.transit_offset(),

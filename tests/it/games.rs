@@ -432,8 +432,6 @@ fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
     let mut engine = budgeted_engine("invaders", 0, |c| {
         c.degrade_after_held = Some(20);
         c.short_when_due = false;
-        // Holding first: a frame short of pixels no drone can reach is held, not let go.
-        c.planner.short_when_unreachable = false;
         c.press_wait = 0.0;
     });
     let mut driver = Driver::Autoplay(2);
@@ -498,7 +496,6 @@ fn no_hold_outlasts_the_longest_hold() {
         let mut engine = budgeted_engine("invaders", 1, |c| {
             c.degrade_after_held = limit;
             c.short_when_due = false;
-            c.planner.short_when_unreachable = false;
             c.press_wait = 0.0;
         });
         run_headless(&mut engine, &mut Driver::Autoplay(1), 300, |_, _| {});
@@ -548,7 +545,6 @@ fn a_frame_that_cannot_be_served_whole_goes_short_on_time_instead_of_holding() {
     let fly = |short_when_due: bool| {
         let mut engine = budgeted_engine("invaders", 1, |c| {
             c.short_when_due = short_when_due;
-            c.planner.short_when_unreachable = short_when_due;
             c.press_wait = 0.0;
         });
         run_headless(&mut engine, &mut Driver::Autoplay(1), 300, |_, _| {});
