@@ -9,7 +9,7 @@ use swarmcade::planner::{
     ParkingVolume, PlanError, PlannerParams, Spicomp, TransitPlane, initial_formation,
 };
 use swarmcade::sim::{branch_show, branch_tracking};
-use swarmcade::verify::{BreachKind, VerifyOptions, verify};
+use swarmcade::verify::{BreachKind, Report, VerifyOptions, verify};
 
 const SPACING: f32 = 2.12;
 
@@ -129,26 +129,29 @@ fn planner_with(
     Ok(Spicomp::new(tree, root, limits, params))
 }
 
+/// The verifier's report on one root-to-leaf branch of a planned tree, the branch's tracking
+/// checked too.
+fn verify_branch(tree: &FrameTree, planner: &Spicomp, branch: &[FrameId]) -> Report {
+    let show = branch_show(
+        tree,
+        planner.contingency_plan(),
+        branch,
+        *planner.limits(),
+        0.06,
+    )
+    .expect("every frame planned");
+    let options = VerifyOptions {
+        tracking: branch_tracking(tree, branch),
+        ..VerifyOptions::default()
+    };
+    verify(&show, &options)
+}
+
 /// Verifies every root-to-leaf branch of a planned tree; returns the number of breaches.
 fn breaches_on_every_branch(tree: &FrameTree, planner: &Spicomp) -> usize {
     let mut total = 0;
     for branch in tree.branches() {
-        let show = branch_show(
-            tree,
-            planner.contingency_plan(),
-            &branch,
-            *planner.limits(),
-            0.06,
-        )
-        .expect("every frame planned");
-        let tracking = branch_tracking(tree, &branch);
-        let report = verify(
-            &show,
-            &VerifyOptions {
-                tracking,
-                ..VerifyOptions::default()
-            },
-        );
+        let report = verify_branch(tree, planner, &branch);
         for b in report.breaches.iter().take(3) {
             eprintln!("breach: {b}");
         }
@@ -322,20 +325,7 @@ fn a_pixel_let_go_short_stays_short_only_until_a_drone_can_reach_it() {
     );
     // Nothing else is wrong: the only breaches are the dot's frames unshown (each a missing
     // pixel and a tracked pixel left without its drone).
-    let branch = &tree.branches()[0];
-    let show = branch_show(
-        &tree,
-        planner.contingency_plan(),
-        branch,
-        *planner.limits(),
-        0.06,
-    )
-    .expect("every frame planned");
-    let options = VerifyOptions {
-        tracking: branch_tracking(&tree, branch),
-        ..VerifyOptions::default()
-    };
-    let counts = verify(&show, &options).counts;
+    let counts = verify_branch(&tree, &planner, &tree.branches()[0]).counts;
     let missing = counts.get(BreachKind::MissingPixel);
     let unshown = shown.iter().filter(|&&s| !s).count();
     assert_eq!(missing, unshown, "{counts:?}");
@@ -391,14 +381,7 @@ fn a_frame_no_drone_can_make_whole_goes_short_at_once_in_a_live_show() {
     let first = shown.iter().position(|&s| s).expect("the dot is shown");
     assert!(first <= 5, "shown from tick {}: {shown:?}", first + 1);
     assert!(shown[first..].iter().all(|&s| s), "for good: {shown:?}");
-    let branch = &tree.branches()[0];
-    let show = branch_show(&tree, live.contingency_plan(), branch, *live.limits(), 0.06)
-        .expect("every frame planned");
-    let options = VerifyOptions {
-        tracking: branch_tracking(&tree, branch),
-        ..VerifyOptions::default()
-    };
-    let counts = verify(&show, &options).counts;
+    let counts = verify_branch(&tree, &live, &tree.branches()[0]).counts;
     let missing = counts.get(BreachKind::MissingPixel);
     assert_eq!(missing, first, "{counts:?}");
     assert_eq!(

@@ -430,7 +430,7 @@ impl Spicomp {
         let short_anyway = accept_short
             || pending
                 .iter()
-                .all(|&p| excused[p] || self.may_go_short_at_once(tree, frame, trial, p));
+                .all(|&p| excused[p] || self.is_hopeless(tree, frame, trial, p));
         if !pending.is_empty() && short_anyway && self.params.backward_search {
             report.late_dispatches += self.dispatch_late(tree, frame, path, &mut draft, &pending);
         }
@@ -504,24 +504,12 @@ impl Spicomp {
         2.0 * std::f32::consts::SQRT_2 * self.limits.safe_distance * 1.05
     }
 
-    /// Whether pixel `pixel` may go short at once: it is hopeless, and the parameters say a
-    /// hopeless pixel lets its frame go short (see [`PlannerParams::short_when_unreachable`]).
-    fn may_go_short_at_once(
-        &self,
-        tree: &FrameTree,
-        frame: FrameId,
-        setup: &TrialSetup,
-        pixel: usize,
-    ) -> bool {
-        self.params.backward_search
-            && self.params.short_when_unreachable
-            && self.is_hopeless(tree, frame, setup, pixel)
-    }
-
     /// Whether no working drone, lit or dark, but for those the frame's tracked pixels hold,
     /// could reach pixel `pixel` of `frame` by its time, flying straight at full speed from its
     /// earliest free state on the branch as committed before the frame's trials: a bound no
-    /// motion can beat, so no trial of this frame can serve the pixel.
+    /// motion can beat, so no trial of this frame can serve the pixel. Always `false` where
+    /// the rule that lets such a pixel go short at once is off (no states were taken; see
+    /// [`PlannerParams::short_when_unreachable`]).
     fn is_hopeless(
         &self,
         tree: &FrameTree,
