@@ -580,6 +580,24 @@ fn a_drone_let_go_of_its_tracked_pixel_is_not_handed_it_back() {
     assert!(stats.pauses <= 1, "{} ticks held", stats.pauses);
 }
 
+/// A dark drone that dodged one threat into an idle drone boxed in where it stands stops
+/// instead, in a frame that may go short, and the threat is repaired again. Only the idle one
+/// was asked to give way, the frame due failed on every trial, and this show held from tick
+/// 485 to the end (116 ticks) whatever the longest hold.
+#[test]
+fn a_drone_that_dodged_into_a_boxed_in_one_stops_instead() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("jumper", 104, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(104), 500, |_, _| {});
+    let stats = engine.stats();
+    assert!(
+        stats.longest_hold <= 1,
+        "held {} ticks in a row",
+        stats.longest_hold
+    );
+    assert_only_reported_breaches(&engine);
+}
+
 /// With the step check off nothing filters the planner's steps: every demo game (the shapes
 /// scene on several seeds: random frame trees), played by its bot through a drone loss, must
 /// come out clean but for the pixels the engine reports it flew short.
@@ -732,8 +750,8 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
 fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
     use swarmcade::controller::{Driver, run_headless};
     let fly = |press_wait: f64| {
-        let mut engine = budgeted_engine("gun", 209, |c| c.press_wait = press_wait);
-        run_headless(&mut engine, &mut Driver::Autoplay(209), 300, |_, _| {});
+        let mut engine = budgeted_engine("gun", 224, |c| c.press_wait = press_wait);
+        run_headless(&mut engine, &mut Driver::Autoplay(224), 300, |_, _| {});
         engine
     };
     // Held ticks and pixels flown short: what the shot's unplanned hops cost the player.

@@ -486,27 +486,15 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
         }) => nearest_arrival,
         other => panic!("no drone reaches the dot in time (the case of this test): {other:?}"),
     };
-    // The controller's loop: fly the next frame (short on time if it has no plan), drop the
-    // past, see one tick further.
-    let mut shown = Vec::new();
-    for _ in 0..40 {
-        let next = tree.live_children(tree.root()).next().unwrap();
-        let tick = tree.node(next).tick;
-        if planner.frame_plan(next).is_none() {
-            planner.allow_short_until(tick);
-            let _ = planner.plan(&tree);
-        }
-        let plan = planner.frame_plan(next).expect("the due frame is planned");
-        if tick >= DOT_FROM {
-            shown.push(plan.drone_of[2] != swarmcade::model::NO_DRONE);
-        }
-        let removed = tree.advance_root(next).unwrap();
-        planner.forget(&removed);
-        leaf = tree
-            .add_child(leaf, frame_at(tick + HORIZON), tracking_to(tick + HORIZON))
-            .unwrap();
-        let _ = planner.plan(&tree);
-    }
+    let shown = fly_live(
+        &mut tree,
+        &mut planner,
+        leaf,
+        40,
+        DOT_FROM,
+        HORIZON,
+        |tick| (frame_at(tick), tracking_to(tick)),
+    );
     // The drone leaves as the dot's first frame is planned short, a tick before it is shown:
     // it shows the dot within two ticks of a straight flight from there (the path in and out
     // of the transit plane is longer), and from then on.
@@ -516,6 +504,89 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
         first.is_some_and(|k| k <= bound && shown[k..].iter().all(|&s| s)),
         "the dot, from the tick it appears (a drone could be there {soonest:.2} s in): {shown:?}"
     );
+}
+
+/// The controller's loop over `ticks` ticks: fly the next frame (short on time if it has no
+/// plan), drop the past, see one tick further (`next(tick)`: the frame at `tick` and its
+/// tracking). Returns, for each flown frame from tick `dot_from` on, whether its pixel 2 (the
+/// dot of these tests) had a drone.
+fn fly_live(
+    tree: &mut FrameTree,
+    planner: &mut Spicomp,
+    mut leaf: FrameId,
+    ticks: usize,
+    dot_from: u64,
+    horizon: u64,
+    next: impl Fn(u64) -> (Frame, Vec<TrackedPixel>),
+) -> Vec<bool> {
+    let mut shown = Vec::new();
+    for _ in 0..ticks {
+        let due = tree.live_children(tree.root()).next().unwrap();
+        let tick = tree.node(due).tick;
+        if planner.frame_plan(due).is_none() {
+            planner.allow_short_until(tick);
+            let _ = planner.plan(tree);
+        }
+        let plan = planner.frame_plan(due).expect("the due frame is planned");
+        if tick >= dot_from {
+            shown.push(plan.drone_of[2] != swarmcade::model::NO_DRONE);
+        }
+        let removed = tree.advance_root(due).unwrap();
+        planner.forget(&removed);
+        let (frame, tracking) = next(tick + horizon);
+        leaf = tree.add_child(leaf, frame, tracking).unwrap();
+        let _ = planner.plan(tree);
+    }
+    shown
+}
+
+/// A dot that appears out of every drone's reach and then glides away from them (a brick
+/// scrolling in at the far edge) is caught: the drone sent its way when the first frame went
+/// short may still be rerouted to where the dot will be. Tied to that first errand, it flew
+/// each tick to where the dot had been and trailed it, a step behind, frame after frame.
+#[test]
+fn a_gliding_pixel_out_of_reach_is_caught_where_it_will_be() {
+    const HORIZON: u64 = 10;
+    const DOT_FROM: u64 = HORIZON;
+    // 0.53 m a tick away from the parked drones (x up to 16 m), from 25.4 m.
+    let dot_at = |tick: u64| 12.0 * SPACING + 0.25 * SPACING * (tick - DOT_FROM) as f32;
+    let frame_at = |tick: u64| {
+        let mut pixels = frame((0.0, 0.0), 2, 1, &[]).pixels().to_vec();
+        if tick >= DOT_FROM {
+            let p = Vec3::new(dot_at(tick), 0.0, 20.0 + 8.0 * SPACING);
+            pixels.push(Pixel::new(p, Rgb::new(0, 200, 255)));
+        }
+        Frame::new(pixels, 1.5).expect("valid frame")
+    };
+    let tracking_to = |tick: u64| rigid_tracking(if tick > DOT_FROM { 3 } else { 2 });
+    let mut tree = FrameTree::new(frame_at(0), 0, 0.1);
+    let mut leaf = tree.root();
+    for tick in 1..=HORIZON {
+        leaf = tree
+            .add_child(leaf, frame_at(tick), tracking_to(tick))
+            .unwrap();
+    }
+    let mut planner = planner_with(&tree, 10, 1, |p| p.short_when_unreachable = true).unwrap();
+    planner
+        .plan(&tree)
+        .expect("the dot's first frame goes short");
+    let shown = fly_live(
+        &mut tree,
+        &mut planner,
+        leaf,
+        40,
+        DOT_FROM,
+        HORIZON,
+        |tick| (frame_at(tick), tracking_to(tick)),
+    );
+    // Flying straight from the parking plane, a drone meets the dot about 8 ticks in.
+    let first = shown.iter().position(|&s| s);
+    assert!(
+        first.is_some_and(|k| k <= 14 && shown[k..].iter().all(|&s| s)),
+        "the dot, from the tick it appears: {shown:?}"
+    );
+    // And what is planned ahead of the show by then is clean.
+    assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
 }
 
 /// A random small tree, its swarm and its seed, drawn as the property test draws them.

@@ -77,6 +77,15 @@ impl Spicomp {
                     freed += 1;
                 } else if self.dodge(&parent_plan, draft, flexible, other) {
                     report.dodges += 1;
+                } else if accept_short
+                    && draft.stop_if_loose(other as usize, &parent_plan.positions)
+                {
+                    // A frame that may go short: the drone whose move serves no pixel (it
+                    // dodged one threat into an idle drone boxed in where it stands) stops
+                    // instead, and what it dodged is repaired again — a sprite pixel that
+                    // cannot get past goes short below. Left to the idle one alone, the frame
+                    // failed on every tick for good (jumper seed 104: held 116 ticks).
+                    handled.insert(other);
                 } else if (accept_short || self.boxed_by_lost(&parent_plan, draft, flexible))
                     && draft.tracked.get(other as usize)
                 {

@@ -65,6 +65,20 @@ impl Draft {
         };
     }
 
+    /// Stops drone `i` where it stood if its move this step serves no pixel (a dodge, a step
+    /// back, the conveyor, a late drone's errand): not tracked, carrying none, not lost.
+    /// Returns whether it did.
+    pub(super) fn stop_if_loose(&mut self, i: usize, parent_positions: &[Vec3]) -> bool {
+        let loose = self.loose.get(i)
+            && !self.tracked.get(i)
+            && self.plan.pixel_of[i] == NO_PIXEL
+            && !self.lost.get(i);
+        if loose {
+            self.release(i, parent_positions);
+        }
+        loose
+    }
+
     /// Takes a hopper's pixel back and returns it to holding.
     pub(super) fn release(&mut self, i: usize, parent_positions: &[Vec3]) {
         let pixel = self.plan.pixel_of[i];

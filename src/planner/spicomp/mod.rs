@@ -111,11 +111,10 @@ enum Undo {
     Loose {
         frame: FrameId,
         drone: u32,
+        was: bool,
     },
     /// An intent added to a frame.
-    Intent {
-        frame: FrameId,
-    },
+    Intent { frame: FrameId },
 }
 
 /// How far below a frame the planner looks for pixels that pre-positioned drones wait for.

@@ -363,7 +363,7 @@ impl Spicomp {
             let moved = mv.from != mv.to;
             self.write_motion(path[j], r.drone, mv.to, mv.delay);
             if moved {
-                self.mark_active(tree, path[j], r.drone);
+                self.mark_active(tree, path[j], r.drone, pixel.is_none());
             }
         }
         let mut shared = Vec::new();
@@ -390,7 +390,7 @@ impl Spicomp {
         for (g, mv) in shared {
             self.write_motion(g, r.drone, mv.to, mv.delay);
             if mv.from != mv.to {
-                self.mark_active(tree, g, r.drone);
+                self.mark_active(tree, g, r.drone, pixel.is_none());
             }
         }
         let parent_positions = &self
@@ -401,7 +401,7 @@ impl Spicomp {
         let last = r.step_move(times[path.len() - 1], self.step);
         draft.move_to(i, last.to, last.delay, parent_positions);
         draft.aside.set(i, false);
-        draft.loose.set(i, false);
+        draft.loose.set(i, pixel.is_none());
         if let Some(pixel) = pixel {
             draft.plan.assign(pixel, i);
         }

@@ -31,14 +31,26 @@ impl Spicomp {
         });
     }
 
-    /// Marks a drone active at `frame` (its move there now serves a pixel), and in the
-    /// subtrees of all its ancestors.
-    pub(super) fn mark_active(&mut self, tree: &FrameTree, frame: FrameId, drone: u32) {
+    /// Marks a drone active at `frame`, and in the subtrees of all its ancestors: its move
+    /// there now serves a pixel, or with `loose` serves none (a drone on its way to a pixel
+    /// still out of reach, see [`Spicomp::dispatch_late`]), so a relocation on the branch
+    /// may still rewrite it.
+    pub(super) fn mark_active(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        drone: u32,
+        loose: bool,
+    ) {
         let i = drone as usize;
         let aux = self.aux.get_mut(&frame).expect("aux");
-        if aux.loose.get(i) {
-            aux.loose.set(i, false);
-            self.undo_log.push(Undo::Loose { frame, drone });
+        if aux.loose.get(i) != loose {
+            aux.loose.set(i, loose);
+            self.undo_log.push(Undo::Loose {
+                frame,
+                drone,
+                was: !loose,
+            });
         }
         if !aux.own.get(i) {
             aux.own.set(i, true);
@@ -94,12 +106,12 @@ impl Spicomp {
                     .expect("aux")
                     .subtree
                     .set(drone as usize, was),
-                Undo::Loose { frame, drone } => self
+                Undo::Loose { frame, drone, was } => self
                     .aux
                     .get_mut(&frame)
                     .expect("aux")
                     .loose
-                    .set(drone as usize, true),
+                    .set(drone as usize, was),
                 Undo::Intent { frame } => {
                     if let Some(list) = self.intents.get_mut(&frame) {
                         list.pop();
@@ -232,7 +244,7 @@ mod tests {
         let savepoint = planner.undo_log.len();
         let moved = Vec3::new(0.5, 5.0, 20.0);
         planner.write_motion(f2, 1, moved, 0.02);
-        planner.mark_active(&tree, f2, 1);
+        planner.mark_active(&tree, f2, 1, false);
         assert_eq!(planner.plan.get(f2).unwrap().positions[1], moved);
         assert!(planner.aux[&f2].own.get(1) && planner.aux[&chain[0]].subtree.get(1));
         planner.rollback(savepoint);
