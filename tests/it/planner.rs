@@ -469,14 +469,11 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
         let dots: &[(i32, i32)] = if tick >= DOT_FROM { &[(12, 8)] } else { &[] };
         frame((0.0, 0.0), 2, 1, dots)
     };
-    let tracking_to = |tick: u64| rigid_tracking(if tick > DOT_FROM { 3 } else { 2 });
-    let mut tree = FrameTree::new(frame_at(0), 0, 0.1);
-    let mut leaf = tree.root();
-    for tick in 1..=HORIZON {
-        leaf = tree
-            .add_child(leaf, frame_at(tick), tracking_to(tick))
-            .unwrap();
-    }
+    let next = |tick: u64| {
+        let tracked = if tick > DOT_FROM { 3 } else { 2 };
+        (frame_at(tick), rigid_tracking(tracked))
+    };
+    let (mut tree, leaf) = chain_tree(HORIZON, &next);
     let mut planner = planner_for(&tree, 10, 1).unwrap();
     let soonest = match planner.plan(&tree) {
         Err(PlanError::Unreachable {
@@ -486,15 +483,7 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
         }) => nearest_arrival,
         other => panic!("no drone reaches the dot in time (the case of this test): {other:?}"),
     };
-    let shown = fly_live(
-        &mut tree,
-        &mut planner,
-        leaf,
-        40,
-        DOT_FROM,
-        HORIZON,
-        |tick| (frame_at(tick), tracking_to(tick)),
-    );
+    let shown = fly_live(&mut tree, &mut planner, leaf, 40, DOT_FROM, HORIZON, &next);
     // The drone leaves as the dot's first frame is planned short, a tick before it is shown:
     // it shows the dot within two ticks of a straight flight from there (the path in and out
     // of the transit plane is longer), and from then on.
@@ -504,6 +493,21 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
         first.is_some_and(|k| k <= bound && shown[k..].iter().all(|&s| s)),
         "the dot, from the tick it appears (a drone could be there {soonest:.2} s in): {shown:?}"
     );
+}
+
+/// A chain of frames from tick 0 to `ticks` (`next(tick)`: the frame and its tracking from the
+/// frame before) and its leaf.
+fn chain_tree(
+    ticks: u64,
+    next: &impl Fn(u64) -> (Frame, Vec<TrackedPixel>),
+) -> (FrameTree, FrameId) {
+    let mut tree = FrameTree::new(next(0).0, 0, 0.1);
+    let mut leaf = tree.root();
+    for tick in 1..=ticks {
+        let (frame, tracking) = next(tick);
+        leaf = tree.add_child(leaf, frame, tracking).unwrap();
+    }
+    (tree, leaf)
 }
 
 /// The controller's loop over `ticks` ticks: fly the next frame (short on time if it has no
@@ -517,7 +521,7 @@ fn fly_live(
     ticks: usize,
     dot_from: u64,
     horizon: u64,
-    next: impl Fn(u64) -> (Frame, Vec<TrackedPixel>),
+    next: &impl Fn(u64) -> (Frame, Vec<TrackedPixel>),
 ) -> Vec<bool> {
     let mut shown = Vec::new();
     for _ in 0..ticks {
@@ -558,27 +562,16 @@ fn a_gliding_pixel_out_of_reach_is_caught_where_it_will_be() {
         }
         Frame::new(pixels, 1.5).expect("valid frame")
     };
-    let tracking_to = |tick: u64| rigid_tracking(if tick > DOT_FROM { 3 } else { 2 });
-    let mut tree = FrameTree::new(frame_at(0), 0, 0.1);
-    let mut leaf = tree.root();
-    for tick in 1..=HORIZON {
-        leaf = tree
-            .add_child(leaf, frame_at(tick), tracking_to(tick))
-            .unwrap();
-    }
+    let next = |tick: u64| {
+        let tracked = if tick > DOT_FROM { 3 } else { 2 };
+        (frame_at(tick), rigid_tracking(tracked))
+    };
+    let (mut tree, leaf) = chain_tree(HORIZON, &next);
     let mut planner = planner_with(&tree, 10, 1, |p| p.short_when_unreachable = true).unwrap();
     planner
         .plan(&tree)
         .expect("the dot's first frame goes short");
-    let shown = fly_live(
-        &mut tree,
-        &mut planner,
-        leaf,
-        40,
-        DOT_FROM,
-        HORIZON,
-        |tick| (frame_at(tick), tracking_to(tick)),
-    );
+    let shown = fly_live(&mut tree, &mut planner, leaf, 40, DOT_FROM, HORIZON, &next);
     // Flying straight from the parking plane, a drone meets the dot about 8 ticks in.
     let first = shown.iter().position(|&s| s);
     assert!(
