@@ -1214,10 +1214,11 @@ impl Engine {
     /// runs out of whole plan sooner than the default's does (a frame unplanned or planned
     /// short in any of its branches, earlier than the first one down the defaults, or the
     /// default's planned whole), the press has not waited its longest yet, and the last
-    /// replan did not run out of budget. Waiting then flies on the default, with more of its plan in hand,
-    /// while the planner works on the pressed future. A planner out of budget is behind on
-    /// every branch (16,000-drone shapes): there every press waited its longest and the
-    /// swarm held more (seed 7, 300 ticks: 10 -> 25 held ticks), so presses are taken at once.
+    /// replan did not run out of budget. Waiting then flies on the default, with more of its
+    /// plan in hand, while the planner works on the pressed future. A planner out of budget is
+    /// behind on every branch (16,000-drone shapes): there every press waited its longest and
+    /// the swarm held more (seed 7, 300 ticks: 10 -> 25 held ticks), so presses are taken at
+    /// once.
     fn press_waits(&self, frame: FrameId, option: usize, press: &Pending) -> bool {
         let Some(decision) = &self.tree.node(frame).decision else {
             return false;

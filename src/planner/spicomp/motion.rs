@@ -353,6 +353,9 @@ impl Spicomp {
         pixel: Option<usize>,
     ) {
         let i = r.drone as usize;
+        // A drone sent for no pixel (a late drone's errand) moves loose: a relocation on the
+        // branch may still reroute it.
+        let errand = pixel.is_none();
         let intent = Arc::new(r.clone());
         let arrival = r.points.last().expect("relocations have points").0;
         for j in from_index + 1..path.len() {
@@ -363,7 +366,7 @@ impl Spicomp {
             let moved = mv.from != mv.to;
             self.write_motion(path[j], r.drone, mv.to, mv.delay);
             if moved {
-                self.mark_active(tree, path[j], r.drone, pixel.is_none());
+                self.mark_active(tree, path[j], r.drone, errand);
             }
         }
         let mut shared = Vec::new();
@@ -390,7 +393,7 @@ impl Spicomp {
         for (g, mv) in shared {
             self.write_motion(g, r.drone, mv.to, mv.delay);
             if mv.from != mv.to {
-                self.mark_active(tree, g, r.drone, pixel.is_none());
+                self.mark_active(tree, g, r.drone, errand);
             }
         }
         let parent_positions = &self
@@ -401,7 +404,7 @@ impl Spicomp {
         let last = r.step_move(times[path.len() - 1], self.step);
         draft.move_to(i, last.to, last.delay, parent_positions);
         draft.aside.set(i, false);
-        draft.loose.set(i, pixel.is_none());
+        draft.loose.set(i, errand);
         if let Some(pixel) = pixel {
             draft.plan.assign(pixel, i);
         }
