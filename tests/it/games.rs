@@ -750,8 +750,8 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
 fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
     use swarmcade::controller::{Driver, run_headless};
     let fly = |press_wait: f64| {
-        let mut engine = budgeted_engine("gun", 224, |c| c.press_wait = press_wait);
-        run_headless(&mut engine, &mut Driver::Autoplay(224), 300, |_, _| {});
+        let mut engine = budgeted_engine("gun", 238, |c| c.press_wait = press_wait);
+        run_headless(&mut engine, &mut Driver::Autoplay(238), 300, |_, _| {});
         engine
     };
     // Held ticks and pixels flown short: what the shot's unplanned hops cost the player.

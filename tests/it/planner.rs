@@ -495,6 +495,48 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
     );
 }
 
+/// A dark drone that steps back from the display in one branch (a loose move: it serves no
+/// pixel) is still free for a pixel of the other branch that it alone can reach, setting off
+/// before the fork: counted busy for its step back in the sibling branch, it could leave only
+/// after the fork, too late (the full contingency trees of `experiment drones` lost most of
+/// their bullets this way).
+#[test]
+fn a_drone_stepping_back_in_one_branch_serves_the_other_from_before_the_fork() {
+    let sprite = frame((-4.0, 0.0), 2, 1, &[]);
+    let with = |dot: Vec3| {
+        let mut pixels = sprite.pixels().to_vec();
+        pixels.push(Pixel::new(dot, Rgb::new(0, 200, 255)));
+        Frame::new(pixels, 1.5).expect("valid frame")
+    };
+    // 3 m from the sprite; the dot comes back 3.2 m farther out, nearly 10 m from the parking.
+    let (first, again) = (Vec3::new(-10.6, 0.0, 22.1), Vec3::new(-13.8, 0.0, 22.1));
+    let mut tree = FrameTree::new(with(first), 0, 0.1);
+    let fork = tree
+        .add_child(tree.root(), sprite.clone(), rigid_tracking(2))
+        .unwrap();
+    let (mut a, mut b) = (fork, fork);
+    for tick in 2..=5 {
+        a = tree
+            .add_child(a, sprite.clone(), rigid_tracking(2))
+            .unwrap();
+        let f = if tick < 5 {
+            sprite.clone()
+        } else {
+            with(again)
+        };
+        b = tree.add_child(b, f, rigid_tracking(2)).unwrap();
+    }
+    tree.set_decision(fork, DecisionVariable::new(vec!["a".into(), "b".into()], 0))
+        .unwrap();
+    let mut planner = planner_for(&tree, 10, 1).unwrap();
+    let dot_drone = planner.frame_plan(tree.root()).unwrap().drone_of[2];
+    planner
+        .plan(&tree)
+        .expect("the drone that lit the dot shows it again in branch b");
+    assert_eq!(planner.frame_plan(b).unwrap().drone_of[2], dot_drone);
+    assert_eq!(breaches_on_every_branch(&tree, &planner), 0);
+}
+
 /// A chain of frames from tick 0 to `ticks` (`next(tick)`: the frame and its tracking from the
 /// frame before) and its leaf.
 fn chain_tree(

@@ -80,7 +80,11 @@ struct FrameAux {
     grid: SpatialHash,
     /// Drones active at this frame: lit, or moved during the step into it.
     own: BitSet,
-    /// Drones active anywhere in this frame's planned subtree (including itself).
+    /// Drones firmly active anywhere in this frame's planned subtree (including itself):
+    /// active, and not with a loose move (a relocation for a pixel on another branch may
+    /// rewrite a loose move there as on its own branch; counted busy, the conveyor's and the
+    /// dodges' moves in every sibling branch kept the dark drones of a full contingency tree
+    /// from the bullets they could reach).
     subtree: BitSet,
     /// Active drones whose move into this frame serves no pixel (see [`Draft::loose`]): on
     /// the branch, a relocation may still rewrite it. Counted busy, such a drone was lost to

@@ -242,20 +242,19 @@ impl Spicomp {
         r: &Relocation,
     ) -> Option<Vec<(FrameId, OffPath)>> {
         let step = self.step;
-        // Subtrees hanging off the path after the earliest free frame: the drone was idle
+        // Subtrees hanging off the path after the earliest free frame: the drone was dark
         // there. It flies the same relocation in them too and then waits at the target, where
         // those branches often need a drone as well (the same pixel in a sibling branch); or,
         // where that is not safe, it stops at the fork and holds there.
         let mut modes = Vec::new();
         for (j, root) in self.off_path_roots(tree, frame, path, from_index) {
             let frames = self.planned_subtree(tree, root);
-            let idle = |g: FrameId| {
-                let parent_of_g = tree.node(g).parent().expect("off-path frames have parents");
-                let before = &self.plan.get(parent_of_g).expect("planned").positions;
-                let plan_g = self.plan.get(g).expect("planned");
-                plan_g.positions[r.drone as usize] == r.start && before[r.drone as usize] == r.start
+            // Dark there throughout: its moves there, if any, serve no pixel (loose), and the
+            // relocation's motion replaces them.
+            let dark = |g: FrameId| {
+                self.plan.get(g).expect("planned").pixel_of[r.drone as usize] == NO_PIXEL
             };
-            if !frames.iter().all(|&g| idle(g)) {
+            if !frames.iter().all(|&g| dark(g)) {
                 return None;
             }
             let relocation_safe = frames.iter().all(|&g| {

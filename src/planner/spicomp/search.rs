@@ -168,6 +168,7 @@ impl Spicomp {
                 continue;
             };
             let mut subtree = aux.own.clone();
+            subtree.difference_with(&aux.loose);
             for c in tree.live_children(f) {
                 if let Some(child) = self.aux.get(&c) {
                     subtree.union_with(&child.subtree);

@@ -60,7 +60,8 @@ impl Spicomp {
                 was: false,
             });
         }
-        let mut cur = Some(frame);
+        // A loose move leaves the subtrees' firm activity as it was.
+        let mut cur = (!loose).then_some(frame);
         while let Some(f) = cur {
             let aux = self.aux.get_mut(&f).expect("aux");
             if aux.subtree.get(i) {
@@ -173,22 +174,24 @@ impl Spicomp {
     }
 
     pub(super) fn commit_draft(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
+        let mut loose = draft.loose;
+        for i in draft.plan.drone_of.iter().filter(|&&d| d != NO_DRONE) {
+            loose.set(*i as usize, false);
+        }
+        let mut firm = draft.own.clone();
+        firm.difference_with(&loose);
         for &f in path {
             self.aux
                 .get_mut(&f)
                 .expect("path planned")
                 .subtree
-                .union_with(&draft.own);
-        }
-        let mut loose = draft.loose;
-        for i in draft.plan.drone_of.iter().filter(|&&d| d != NO_DRONE) {
-            loose.set(*i as usize, false);
+                .union_with(&firm);
         }
         self.aux.insert(
             frame,
             FrameAux {
                 grid: draft.grid,
-                subtree: draft.own.clone(),
+                subtree: firm,
                 own: draft.own,
                 loose,
             },
