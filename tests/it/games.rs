@@ -598,6 +598,18 @@ fn a_drone_that_dodged_into_a_boxed_in_one_stops_instead() {
     assert_only_reported_breaches(&engine);
 }
 
+/// A drone relocating for a pixel in another branch that lights a pixel it passes on the way
+/// holds there before flying on: flown on at once, it left that pixel dark at its own frame's
+/// time, a step the verifier refused (the swarm held a tick at 104 here). With the step check
+/// off that step is flown, and the flight's verdict shows it.
+#[test]
+fn a_relocating_drone_that_lights_a_pixel_on_its_way_holds_there() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("invaders", 106, |c| c.verify_steps = false);
+    run_headless(&mut engine, &mut Driver::Autoplay(106), 120, |_, _| {});
+    assert_only_reported_breaches(&engine);
+}
+
 /// With the step check off nothing filters the planner's steps: every demo game (the shapes
 /// scene on several seeds: random frame trees), played by its bot through a drone loss, must
 /// come out clean but for the pixels the engine reports it flew short.
@@ -750,8 +762,8 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
 fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
     use swarmcade::controller::{Driver, run_headless};
     let fly = |press_wait: f64| {
-        let mut engine = budgeted_engine("gun", 238, |c| c.press_wait = press_wait);
-        run_headless(&mut engine, &mut Driver::Autoplay(238), 300, |_, _| {});
+        let mut engine = budgeted_engine("gun", 249, |c| c.press_wait = press_wait);
+        run_headless(&mut engine, &mut Driver::Autoplay(249), 300, |_, _| {});
         engine
     };
     // Held ticks and pixels flown short: what the shot's unplanned hops cost the player.

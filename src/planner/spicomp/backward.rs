@@ -25,8 +25,9 @@ const BURST_CANDIDATES: u32 = 3;
 
 impl Spicomp {
     /// The earliest path index from which each drone is free everywhere below on the planned
-    /// tree: dark, and moving only loose if at all (so its motion after that frame may be
-    /// rewritten, replacing those moves, without disturbing what any branch shows).
+    /// tree: dark, and moving only loose if at all, off the branch not on the conveyor (so its
+    /// motion after that frame may be rewritten, replacing those moves, without disturbing what
+    /// any branch shows).
     pub(super) fn earliest_free(
         &self,
         tree: &FrameTree,
@@ -39,9 +40,9 @@ impl Spicomp {
         for j in (0..path.len()).rev() {
             let f = path[j];
             let next_on_path = path.get(j + 1).copied().unwrap_or(frame);
-            // A move that serves no pixel (loose) may be rewritten, on the branch and in the
-            // subtrees hanging off it (their bits hold firm moves only): the relocation then
-            // flies there too, or holds, in place of those moves.
+            // A move that serves no pixel (loose) may be rewritten on the branch, and but for
+            // the conveyor's in the subtrees hanging off it (their bits hold firm activity
+            // only): the relocation then flies there too, or holds, in place of those moves.
             let mut busy = self.aux[&f].own.clone();
             busy.difference_with(&self.aux[&f].loose);
             for c in tree.live_children(f) {

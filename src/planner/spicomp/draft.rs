@@ -91,5 +91,6 @@ impl Draft {
         self.own.set(i, false);
         self.aside.set(i, false);
         self.loose.set(i, false);
+        self.conveyed.set(i, false);
     }
 }

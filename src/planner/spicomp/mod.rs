@@ -80,17 +80,22 @@ struct FrameAux {
     grid: SpatialHash,
     /// Drones active at this frame: lit, or moved during the step into it.
     own: BitSet,
-    /// Drones firmly active anywhere in this frame's planned subtree (including itself):
-    /// active, and not with a loose move (a relocation for a pixel on another branch may
-    /// rewrite a loose move there as on its own branch; counted busy, the conveyor's and the
-    /// dodges' moves in every sibling branch kept the dark drones of a full contingency tree
-    /// from the bullets they could reach).
+    /// Drones firmly active anywhere in this frame's planned subtree (including itself): lit,
+    /// or with a move that serves a pixel or carries the drone along the conveyor. A relocation
+    /// for a pixel on another branch may rewrite the other loose moves there (step-backs,
+    /// dodges, errands), as on its own branch: counted busy, they kept the dark drones of a full
+    /// contingency tree from the bullets they could reach. The conveyor's stay binding: free
+    /// to take, the drones it brings to where a wave will come were taken for bullets in the
+    /// sibling branches, and the invaders' waves went short on more seeds.
     subtree: BitSet,
     /// Active drones whose move into this frame serves no pixel (see [`Draft::loose`]): on
     /// the branch, a relocation may still rewrite it. Counted busy, such a drone was lost to
     /// the pixel it had just left: a dark drone backing out of a pit in the jumper's floor
     /// could not come back when the floor lit there again a second later.
     loose: BitSet,
+    /// Of the loose drones, those the conveyor moved into this frame (see
+    /// [`FrameAux::subtree`]).
+    conveyed: BitSet,
 }
 
 /// One logged change to a committed frame, undone when a trial fails.
@@ -196,6 +201,8 @@ struct Draft {
     /// Dark drones whose move this step serves no pixel (back towards parking, out of a
     /// sprite's way, along the conveyor): kept in [`FrameAux::loose`] once committed.
     loose: BitSet,
+    /// Of the loose drones, those moved by the conveyor: kept in [`FrameAux::conveyed`].
+    conveyed: BitSet,
     /// Drones whose move this step gives way to anything it conflicts with (they stop
     /// instead): those flying on along a relocation planned in another branch, and lost drones
     /// backing out of the display.
@@ -458,6 +465,7 @@ impl Spicomp {
             subtree: own.clone(),
             own,
             loose: BitSet::new(self.drones),
+            conveyed: BitSet::new(self.drones),
         }
     }
 

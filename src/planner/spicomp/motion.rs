@@ -18,7 +18,8 @@ impl Spicomp {
         let Some(intents) = self.intents.get(&parent) else {
             return;
         };
-        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let parent_positions = &parent_plan.positions;
         let t_parent = tree.time(parent);
         for r in intents {
             let i = r.drone as usize;
@@ -27,6 +28,13 @@ impl Spicomp {
                 continue;
             }
             let mv = r.step_move(t_parent, self.step);
+            // A drone that lit a pixel it passed at the parent holds there for the hold: the
+            // rest of its relocation, flown on at once, left that pixel dark at the parent's
+            // time (a step the verifier refused: invaders 106, tick 104).
+            let lit = parent_plan.pixel_of[i] != NO_PIXEL;
+            if lit && mv.to != parent_positions[i] {
+                continue;
+            }
             if mv.to != parent_positions[i] {
                 draft.move_to(i, mv.to, mv.delay, parent_positions);
                 draft.own.set(i, true);
@@ -249,8 +257,8 @@ impl Spicomp {
         let mut modes = Vec::new();
         for (j, root) in self.off_path_roots(tree, frame, path, from_index) {
             let frames = self.planned_subtree(tree, root);
-            // Dark there throughout: its moves there, if any, serve no pixel (loose), and the
-            // relocation's motion replaces them.
+            // Dark there throughout: its moves there, if any, are loose (the subtree bits), and
+            // the relocation's motion replaces them.
             let dark = |g: FrameId| {
                 self.plan.get(g).expect("planned").pixel_of[r.drone as usize] == NO_PIXEL
             };

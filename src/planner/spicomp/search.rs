@@ -168,7 +168,9 @@ impl Spicomp {
                 continue;
             };
             let mut subtree = aux.own.clone();
+            // Firm activity: the loose moves but the conveyor's left out.
             subtree.difference_with(&aux.loose);
+            subtree.union_with(&aux.conveyed);
             for c in tree.live_children(f) {
                 if let Some(child) = self.aux.get(&c) {
                     subtree.union_with(&child.subtree);
@@ -343,6 +345,7 @@ impl Spicomp {
             aside: BitSet::new(self.drones),
             benched: BitSet::new(self.drones),
             loose: BitSet::new(self.drones),
+            conveyed: BitSet::new(self.drones),
             upcoming: Arc::clone(&setup.upcoming),
             sweep: SweepMemo::default(),
         };

@@ -175,11 +175,14 @@ impl Spicomp {
 
     pub(super) fn commit_draft(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
         let mut loose = draft.loose;
+        let mut conveyed = draft.conveyed;
         for i in draft.plan.drone_of.iter().filter(|&&d| d != NO_DRONE) {
             loose.set(*i as usize, false);
+            conveyed.set(*i as usize, false);
         }
         let mut firm = draft.own.clone();
         firm.difference_with(&loose);
+        firm.union_with(&conveyed);
         for &f in path {
             self.aux
                 .get_mut(&f)
@@ -194,6 +197,7 @@ impl Spicomp {
                 subtree: firm,
                 own: draft.own,
                 loose,
+                conveyed,
             },
         );
         self.plan.insert(frame, draft.plan);
@@ -284,6 +288,7 @@ mod tests {
             aside: BitSet::new(n),
             benched: BitSet::new(n),
             loose: BitSet::new(n),
+            conveyed: BitSet::new(n),
             upcoming: Arc::new(Upcoming {
                 grid: SpatialHash::new(1.0),
                 positions: Vec::new(),

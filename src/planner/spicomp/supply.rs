@@ -528,6 +528,7 @@ impl Spicomp {
                 draft.move_to(i, to, 0.0, positions);
                 draft.own.set(i, true);
                 draft.loose.set(i, true);
+                draft.conveyed.set(i, true);
                 moved += 1;
             }
         }
