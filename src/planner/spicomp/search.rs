@@ -1,6 +1,7 @@
 //! The search driver: depth-first over the unplanned frames, trials per frame, backtracking
 //! to the parent, the budgets, and the report of a frame that could not be planned.
 
+use super::store::firm_activity;
 use super::*;
 use std::cell::RefCell;
 
@@ -167,10 +168,7 @@ impl Spicomp {
             let Some(aux) = self.aux.get(&f) else {
                 continue;
             };
-            let mut subtree = aux.own.clone();
-            // Firm activity: the loose moves but the conveyor's left out.
-            subtree.difference_with(&aux.loose);
-            subtree.union_with(&aux.conveyed);
+            let mut subtree = firm_activity(&aux.own, &aux.loose, &aux.conveyed);
             for c in tree.live_children(f) {
                 if let Some(child) = self.aux.get(&c) {
                     subtree.union_with(&child.subtree);

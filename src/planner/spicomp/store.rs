@@ -180,9 +180,7 @@ impl Spicomp {
             loose.set(*i as usize, false);
             conveyed.set(*i as usize, false);
         }
-        let mut firm = draft.own.clone();
-        firm.difference_with(&loose);
-        firm.union_with(&conveyed);
+        let firm = firm_activity(&draft.own, &loose, &conveyed);
         for &f in path {
             self.aux
                 .get_mut(&f)
@@ -202,6 +200,15 @@ impl Spicomp {
         );
         self.plan.insert(frame, draft.plan);
     }
+}
+
+/// The drones of `own` whose activity binds them off the branch (see [`FrameAux::subtree`]): lit,
+/// or moving for a pixel or along the conveyor; the other `loose` moves left out.
+pub(super) fn firm_activity(own: &BitSet, loose: &BitSet, conveyed: &BitSet) -> BitSet {
+    let mut firm = own.clone();
+    firm.difference_with(loose);
+    firm.union_with(conveyed);
+    firm
 }
 
 #[cfg(test)]
