@@ -88,6 +88,14 @@ impl Spicomp {
         let parking = transit.parking;
         let clearance = self.clearance();
         let watch = clearance + 3.0 * self.limits.reach(self.step);
+        // The tracked drones alone, in cells of the watch radius: asked of the whole swarm's
+        // grid, whose cells are a few times smaller, this question was half the replan's time
+        // (`run gun --drones 250 --buffer 20`) and none of it in the work budget. Only free
+        // drones move below, so the tracked ones stay where this finds them.
+        let mut tracked = SpatialHash::new(watch);
+        for u in draft.tracked.ones() {
+            tracked.insert(draft.plan.positions[u], u as u32);
+        }
         let (side_a, side_b) = normal.any_orthonormal_pair();
         for i in 0..self.drones {
             if !draft.is_free(i, &parent_plan.positions) {
@@ -104,9 +112,8 @@ impl Spicomp {
                 continue;
             }
             let threatened = retreating
-                || draft.grid.any_near(from, watch, |u| {
-                    draft.tracked.get(u as usize)
-                        && draft.plan.positions[u as usize].distance(from) < watch
+                || tracked.any_near(from, watch, |u| {
+                    draft.plan.positions[u as usize].distance(from) < watch
                 });
             if !threatened || draft.awaits_hop(from) {
                 continue;
