@@ -35,6 +35,13 @@ fn frame(at: (f32, f32), w: u32, h: u32, dots: &[(i32, i32)]) -> Frame {
     Frame::new(pixels, 1.5).expect("valid frame")
 }
 
+/// `sprite` with one more pixel, a dot at `at` anywhere (not on the canvas grid).
+fn with_dot_at(sprite: &Frame, at: Vec3) -> Frame {
+    let mut pixels = sprite.pixels().to_vec();
+    pixels.push(Pixel::new(at, Rgb::new(0, 200, 255)));
+    Frame::new(pixels, 1.5).expect("valid frame")
+}
+
 fn rigid_tracking(count: u32) -> Vec<TrackedPixel> {
     (0..count)
         .map(|i| TrackedPixel { start: i, end: i })
@@ -397,11 +404,7 @@ fn a_frame_no_drone_can_make_whole_goes_short_at_once_in_a_live_show() {
 #[test]
 fn the_idle_drone_next_to_a_new_pixel_serves_it() {
     let sprite = frame((0.0, 0.0), 2, 1, &[]);
-    let with_dot = |x: f32| {
-        let mut pixels = sprite.pixels().to_vec();
-        pixels.push(Pixel::new(Vec3::new(x, 0.0, 28.0), Rgb::new(0, 200, 255)));
-        Frame::new(pixels, 1.5).expect("valid frame")
-    };
+    let with_dot = |x: f32| with_dot_at(&sprite, Vec3::new(x, 0.0, 28.0));
     let (a, b) = (24.0, 25.3); // 1.3 m apart: closer than the safe distance
     let mut tree = FrameTree::new(with_dot(a), 0, 0.1);
     let mut leaf = tree.root();
@@ -503,14 +506,9 @@ fn a_pixel_no_drone_reaches_in_time_is_shown_soon_after_it_appears() {
 #[test]
 fn a_drone_stepping_back_in_one_branch_serves_the_other_from_before_the_fork() {
     let sprite = frame((-4.0, 0.0), 2, 1, &[]);
-    let with = |dot: Vec3| {
-        let mut pixels = sprite.pixels().to_vec();
-        pixels.push(Pixel::new(dot, Rgb::new(0, 200, 255)));
-        Frame::new(pixels, 1.5).expect("valid frame")
-    };
     // 3 m from the sprite; the dot comes back 3.2 m farther out, nearly 10 m from the parking.
     let (first, again) = (Vec3::new(-10.6, 0.0, 22.1), Vec3::new(-13.8, 0.0, 22.1));
-    let mut tree = FrameTree::new(with(first), 0, 0.1);
+    let mut tree = FrameTree::new(with_dot_at(&sprite, first), 0, 0.1);
     let fork = tree
         .add_child(tree.root(), sprite.clone(), rigid_tracking(2))
         .unwrap();
@@ -522,7 +520,7 @@ fn a_drone_stepping_back_in_one_branch_serves_the_other_from_before_the_fork() {
         let f = if tick < 5 {
             sprite.clone()
         } else {
-            with(again)
+            with_dot_at(&sprite, again)
         };
         b = tree.add_child(b, f, rigid_tracking(2)).unwrap();
     }

@@ -31,11 +31,11 @@ impl Spicomp {
             // A drone that lit a pixel it passed at the parent holds there for the hold: the
             // rest of its relocation, flown on at once, left that pixel dark at the parent's
             // time (a step the verifier refused: invaders 106, tick 104).
-            let lit = parent_plan.pixel_of[i] != NO_PIXEL;
-            if lit && mv.to != parent_positions[i] {
+            let moves = mv.to != parent_positions[i];
+            if moves && parent_plan.pixel_of[i] != NO_PIXEL {
                 continue;
             }
-            if mv.to != parent_positions[i] {
+            if moves {
                 draft.move_to(i, mv.to, mv.delay, parent_positions);
                 draft.own.set(i, true);
                 draft.continuing.set(i, true);

@@ -175,11 +175,12 @@ impl Spicomp {
 
     pub(super) fn commit_draft(&mut self, frame: FrameId, path: &[FrameId], draft: Draft) {
         let mut loose = draft.loose;
-        let mut conveyed = draft.conveyed;
         for i in draft.plan.drone_of.iter().filter(|&&d| d != NO_DRONE) {
             loose.set(*i as usize, false);
-            conveyed.set(*i as usize, false);
         }
+        // The conveyor moves dark drones only, and none it moved is given a pixel after it.
+        let conveyed = draft.conveyed;
+        debug_assert!(conveyed.ones().all(|i| draft.plan.pixel_of[i] == NO_PIXEL));
         let firm = firm_activity(&draft.own, &loose, &conveyed);
         for &f in path {
             self.aux
