@@ -37,6 +37,14 @@ pub struct SpatialHash {
     cells: FxHashMap<Cell, Ids>,
 }
 
+/// `x.floor() as i32` without `floor`: on the x86-64 baseline (no SSE4.1) `floor` is a
+/// library call, and cell lookups were a tenth of the planner's time in it
+/// (`run gun --drones 250 --buffer 20`).
+fn floor_to_i32(x: f32) -> i32 {
+    let truncated = x as i32;
+    truncated - i32::from(x < truncated as f32)
+}
+
 impl SpatialHash {
     /// An empty grid with cubic cells of side `cell` metres.
     pub fn new(cell: f32) -> SpatialHash {
@@ -53,8 +61,8 @@ impl SpatialHash {
 
     /// The cell holding `p`.
     pub fn cell_of(&self, p: Vec3) -> Cell {
-        let c = (p / self.cell).floor();
-        (c.x as i32, c.y as i32, c.z as i32)
+        let c = p / self.cell;
+        (floor_to_i32(c.x), floor_to_i32(c.y), floor_to_i32(c.z))
     }
 
     /// The cells a query of the box `[lo - r, hi + r]` visits (see [`SpatialHash::for_each_in_box`]).
@@ -154,6 +162,13 @@ mod tests {
         assert_eq!(found, vec![1, 2]);
         assert!(g.remove(Vec3::new(1.01, 0.0, 0.0), 2));
         assert_eq!(g.len(), 2);
+    }
+
+    #[test]
+    fn cells_are_floored_on_both_sides_of_zero() {
+        for x in [-2.5f32, -1.0, -0.5, -1e-7, 0.0, 0.5, 1.0, 2.5, 1e9, -1e9] {
+            assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");
+        }
     }
 
     #[test]

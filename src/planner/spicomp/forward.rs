@@ -88,34 +88,36 @@ impl Spicomp {
         let parking = transit.parking;
         let clearance = self.clearance();
         let watch = clearance + 3.0 * self.limits.reach(self.step);
-        // The tracked drones alone, in cells of the watch radius: asked of the whole swarm's
-        // grid, whose cells are a few times smaller, this question was half the replan's time
-        // (`run gun --drones 250 --buffer 20`) and none of it in the work budget. Only free
-        // drones move below, so the tracked ones stay where this finds them.
-        let mut tracked = SpatialHash::new(watch);
-        for u in draft.tracked.ones() {
-            tracked.insert(draft.plan.positions[u], u as u32);
-        }
+        // Free drones between the display and parking: the ones that may step back.
+        let candidates: Vec<usize> = (0..self.drones)
+            .filter(|&i| draft.is_free(i, &parent_plan.positions))
+            .filter(|&i| {
+                let depth = parent_plan.positions[i].dot(normal);
+                (-0.01..parking - 1e-3).contains(&depth)
+            })
+            .collect();
+        // Only free drones move below, so which of them stand near a tracked drone is known
+        // before the first moves.
+        let near_tracked = near_tracked(
+            &draft.plan.positions,
+            &draft.grid,
+            &draft.tracked,
+            &candidates,
+            watch,
+        );
         let (side_a, side_b) = normal.any_orthonormal_pair();
-        for i in 0..self.drones {
-            if !draft.is_free(i, &parent_plan.positions) {
-                continue;
-            }
+        for i in candidates {
             let from = parent_plan.positions[i];
             let depth = from.dot(normal);
-            if depth < -0.01 || depth >= parking - 1e-3 {
-                continue;
-            }
             let retreating = depth > 0.01;
-            if early && (retreating || draft.blocks_open_pixel(from, self.limits.reach(self.step)))
-            {
+            if early && retreating {
                 continue;
             }
-            let threatened = retreating
-                || tracked.any_near(from, watch, |u| {
-                    draft.plan.positions[u as usize].distance(from) < watch
-                });
-            if !threatened || draft.awaits_hop(from) {
+            let threatened = retreating || near_tracked.get(i);
+            if !threatened
+                || (early && draft.blocks_open_pixel(from, self.limits.reach(self.step)))
+                || draft.awaits_hop(from)
+            {
                 continue;
             }
             let hold = self.hold_after(parent_plan, i);
@@ -295,5 +297,136 @@ impl Spicomp {
             assigned += 1;
         }
         assigned
+    }
+}
+
+/// Which of `candidates` stand within `watch` of a drone in `tracked` (`positions` indexed by
+/// drone, `swarm_grid` holding every drone where `positions` has it), asked from the smaller
+/// side: a sprite among many idle drones (`run gun --drones 250`: 140 candidates a trial,
+/// each once a grid query, for a sprite of 19) asks from the tracked drones, a large display
+/// with few idle drones from the candidates.
+fn near_tracked(
+    positions: &[Vec3],
+    swarm_grid: &SpatialHash,
+    tracked: &BitSet,
+    candidates: &[usize],
+    watch: f32,
+) -> BitSet {
+    if tracked.count_ones() <= candidates.len() {
+        near_tracked_from_tracked(positions, swarm_grid, tracked, candidates, watch)
+    } else {
+        near_tracked_from_candidates(positions, tracked, candidates, watch)
+    }
+}
+
+/// [`near_tracked`] by a query of the swarm's grid around each tracked drone.
+fn near_tracked_from_tracked(
+    positions: &[Vec3],
+    swarm_grid: &SpatialHash,
+    tracked: &BitSet,
+    candidates: &[usize],
+    watch: f32,
+) -> BitSet {
+    let mut candidate = BitSet::new(positions.len());
+    for &i in candidates {
+        candidate.set(i, true);
+    }
+    let mut near = BitSet::new(positions.len());
+    for u in tracked.ones() {
+        let at = positions[u];
+        swarm_grid.for_each_near(at, watch, |i| {
+            let i = i as usize;
+            if candidate.get(i) && positions[i].distance(at) < watch {
+                near.set(i, true);
+            }
+        });
+    }
+    near
+}
+
+/// [`near_tracked`] by a query around each candidate of a grid of the tracked drones alone,
+/// in cells of `watch` (the swarm's grid has cells a few times smaller: asked of it, this was
+/// half of `run gun --drones 250 --buffer 20`'s replan time).
+fn near_tracked_from_candidates(
+    positions: &[Vec3],
+    tracked: &BitSet,
+    candidates: &[usize],
+    watch: f32,
+) -> BitSet {
+    let mut tracked_grid = SpatialHash::new(watch);
+    for u in tracked.ones() {
+        tracked_grid.insert(positions[u], u as u32);
+    }
+    let mut near = BitSet::new(positions.len());
+    for &i in candidates {
+        let from = positions[i];
+        let close = tracked_grid.any_near(from, watch, |u| {
+            positions[u as usize].distance(from) < watch
+        });
+        near.set(i, close);
+    }
+    near
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_sides_find_the_same_drones_near_a_tracked_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let watch = 2.3;
+        for trial in 0..20 {
+            let drones = 300;
+            let positions: Vec<Vec3> = (0..drones)
+                .map(|_| {
+                    Vec3::new(
+                        rng.random_range(-12.0..12.0),
+                        rng.random_range(-8.0..8.0),
+                        rng.random_range(-1.0..3.0),
+                    )
+                })
+                .collect();
+            let mut swarm_grid = SpatialHash::new(1.1);
+            for (i, &p) in positions.iter().enumerate() {
+                swarm_grid.insert(p, i as u32);
+            }
+            let mut tracked = BitSet::new(drones);
+            let mut candidates = Vec::new();
+            for i in 0..drones {
+                match rng.random_range(0..10) {
+                    0 => tracked.set(i, true),
+                    1..=5 => candidates.push(i),
+                    _ => {}
+                }
+            }
+            let from_tracked =
+                near_tracked_from_tracked(&positions, &swarm_grid, &tracked, &candidates, watch);
+            let from_candidates =
+                near_tracked_from_candidates(&positions, &tracked, &candidates, watch);
+            let brute: Vec<usize> = candidates
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    tracked
+                        .ones()
+                        .any(|u| positions[u].distance(positions[i]) < watch)
+                })
+                .collect();
+            assert!(
+                !brute.is_empty(),
+                "trial {trial}: no drone near a tracked one"
+            );
+            assert_eq!(
+                from_tracked.ones().collect::<Vec<_>>(),
+                brute,
+                "trial {trial}"
+            );
+            assert_eq!(
+                from_candidates.ones().collect::<Vec<_>>(),
+                brute,
+                "trial {trial}"
+            );
+        }
     }
 }
