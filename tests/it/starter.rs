@@ -127,10 +127,14 @@ fn the_starter_crate_copied_out_builds_tests_and_flies() {
     let check = game(&["check", "show.json"]);
     let check = String::from_utf8_lossy(&check.stdout).into_owned();
     let checked = check.lines().last().unwrap_or("");
+    // "verdict: 1 breach (1 missing pixel)" or "verdict: 7 breaches (7 missing pixel)".
     let only_missing = checked
         .strip_prefix("verdict: ")
-        .and_then(|v| v.split_once(" breaches ("))
-        .is_some_and(|(n, rest)| rest == format!("{n} missing pixel)"));
+        .and_then(|v| v.split_once(' '))
+        .is_some_and(|(n, rest)| {
+            rest == format!("breach ({n} missing pixel)")
+                || rest == format!("breaches ({n} missing pixel)")
+        });
     assert!(
         checked.starts_with("verdict: OK") || only_missing,
         "{check}"

@@ -8,10 +8,17 @@ impl Spicomp {
     /// The pixels that need a fresh drone (none carries them in) in the frames up to
     /// [`LOOKAHEAD_TICKS`] below `frame`.
     pub(super) fn upcoming_hops(&self, tree: &FrameTree, frame: FrameId) -> Upcoming {
-        let mut hops = Upcoming {
-            grid: SpatialHash::new(1.0),
-            positions: Vec::new(),
-        };
+        let positions = self.upcoming_hop_positions(tree, frame);
+        let mut grid = SpatialHash::new(1.0);
+        for (k, &p) in positions.iter().enumerate() {
+            grid.insert(p, k as u32);
+        }
+        Upcoming { grid, positions }
+    }
+
+    /// Where [`Spicomp::upcoming_hops`] finds them, every branch's in depth-first order.
+    pub(super) fn upcoming_hop_positions(&self, tree: &FrameTree, frame: FrameId) -> Vec<Vec3> {
+        let mut positions = Vec::new();
         let last_tick = tree.node(frame).tick + LOOKAHEAD_TICKS;
         let mut stack: Vec<FrameId> = tree.live_children(frame).collect();
         while let Some(g) = stack.pop() {
@@ -25,13 +32,12 @@ impl Spicomp {
             }
             for (k, p) in node.frame.pixels().iter().enumerate() {
                 if !carried[k] {
-                    hops.grid.insert(p.position, hops.positions.len() as u32);
-                    hops.positions.push(p.position);
+                    positions.push(p.position);
                 }
             }
             stack.extend(tree.live_children(g));
         }
-        hops
+        positions
     }
 
     /// Tracked pixels keep their drone and follow their straight line.

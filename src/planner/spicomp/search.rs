@@ -16,7 +16,7 @@ impl Spicomp {
         }
         self.aux.retain(|&f, _| tree.contains(f));
         self.demand.decay();
-        self.take_stock(tree.root());
+        self.take_stock(tree, tree.root());
         self.refresh_subtree_bits(tree);
         let mut report = PlanReport::default();
         self.replans_left = MAX_REPLANS_PER_CALL;

@@ -13,26 +13,29 @@
 //! for it are counted; it steps back out of the parking plane into the lane behind it,
 //! crosses that lane at full speed, and steps forward into the parking plane there. Every
 //! move is checked against the step's other motions; a drone that cannot move safely waits.
-//! A bin keeps a floor of idle drones whatever its demand: three next to the
-//! lit picture (where a sprite's next look or a shot needs them at once), one elsewhere (none
-//! while the game anticipates pixels).
+//! A bin keeps a floor of idle drones whatever its demand: three next to the hops the frame
+//! tree holds (where a sprite's next look or a shot's next spot needs them at once), one
+//! elsewhere (none while the game anticipates pixels).
 
 use super::*;
 
 /// Side of a demand bin, metres (about two canvas cells).
 const BIN: f32 = 4.5;
 
-/// Idle drones a bin next to the lit picture keeps whatever its demand: a sprite changing its
-/// look, a score redrawn, a shot fired needs fresh drones where pixels are lit now, and the
-/// rehearsal does not see every such place.
-const KEEP_NEAR_LIT: f32 = 3.0;
+/// Idle drones a bin next to a hop of the frame tree (within [`LOOKAHEAD_TICKS`] of the root)
+/// keeps whatever its demand: a sprite changing its look or a ball on its way hops again near
+/// where it hops now, past the tree's horizon, and the rehearsal does not see every such
+/// place. Kept next to every lit pixel instead, the floor held the jumper's stock in place
+/// beside platforms that only scroll (tracked, never hopping) while the bins at the right edge
+/// where they come in wanted 80 drones and had one (docs/experiments.md §6).
+const KEEP_NEAR_HOPS: f32 = 3.0;
 
-/// Idle drones a bin away from the lit picture keeps: one, so a ball or a shot crossing the
+/// Idle drones a bin away from the hops keeps: one, so a ball or a shot crossing the
 /// empty sky still finds a drone near, and the rest free to move. Kept at three in every bin,
 /// the floor held 95 % or more of the idle drones in place in every game and the conveyor
 /// moved almost nothing; at none, the gun and breakout lost the drones their shots fly by
 /// (docs/experiments.md §6).
-const KEEP_AWAY_FROM_LIT: f32 = 1.0;
+const KEEP_AWAY_FROM_HOPS: f32 = 1.0;
 
 /// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]): which bin
 /// each moving drone is bound for.
@@ -220,12 +223,12 @@ impl DemandMap {
 }
 
 /// The bins of `lit` and the eight around each.
-fn lit_neighbourhood(lit: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)> {
-    // Each lit bin once: a sprite's drones share a few bins, so the neighbours are added per
-    // bin, not nine times per lit drone.
-    let lit: FxHashSet<(i32, i32)> = lit.collect();
+fn neighbourhood(bins: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)> {
+    // Each bin once: a sprite's pixels share a few bins, so the neighbours are added per
+    // bin, not nine times per pixel.
+    let bins: FxHashSet<(i32, i32)> = bins.collect();
     let mut near = FxHashSet::default();
-    for &(x, y) in &lit {
+    for &(x, y) in &bins {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 near.insert((x + dx, y + dy));
@@ -336,7 +339,7 @@ impl Spicomp {
     /// counted the drones already on their way, so a flock went to the same few bins, filled
     /// them past their share and left again, and a third of the idle drones of an invaders
     /// game were in the lane at any time while the bins they were wanted in stayed bare.
-    pub(super) fn take_stock(&mut self, root: FrameId) {
+    pub(super) fn take_stock(&mut self, tree: &FrameTree, root: FrameId) {
         let before = std::mem::take(&mut self.conveyor).goals;
         let no_demand = self.demand.total() <= 0.0 && self.demand.anticipated_total <= 0.0;
         if self.params.transit.is_none() || no_demand {
@@ -381,18 +384,22 @@ impl Spicomp {
                 .map(|bin| (bin, wanted(bin) - parked.get(&bin).copied().unwrap_or(0.0)))
                 .collect(),
         );
-        let near_lit = lit_neighbourhood(plan.lit_positions().map(bin_at));
+        let near_hops = neighbourhood(
+            self.upcoming_hop_positions(tree, root)
+                .into_iter()
+                .map(bin_at),
+        );
         // Pixels anticipated outrank the floor away from the lit picture: that floor holds
         // one drone in nearly every bin, and with it kept few drones were free to go (an
         // invaders wave's bins gained 8 drones in 5 s of the 135 wanted).
         let keep_away = if claimed > 0.0 {
             0.0
         } else {
-            KEEP_AWAY_FROM_LIT
+            KEEP_AWAY_FROM_HOPS
         };
         let keep = |bin: (i32, i32)| {
-            if near_lit.contains(&bin) {
-                KEEP_NEAR_LIT
+            if near_hops.contains(&bin) {
+                KEEP_NEAR_HOPS
             } else {
                 keep_away
             }
