@@ -104,13 +104,14 @@ impl Spicomp {
             .collect();
         // Only free drones move below, so which of them stand near a tracked drone is known
         // before the first moves.
-        let near_tracked = near_tracked(
-            &draft.plan.positions,
-            &draft.grid,
-            &draft.tracked,
-            &candidates,
+        let near_tracked = NearTracked {
+            positions: &draft.plan.positions,
+            swarm_grid: &draft.grid,
+            tracked: &draft.tracked,
+            candidates: &candidates,
             watch,
-        );
+        }
+        .find();
         let (side_a, side_b) = normal.any_orthonormal_pair();
         for i in candidates {
             let from = parent_plan.positions[i];
@@ -307,71 +308,66 @@ impl Spicomp {
 }
 
 /// Which of `candidates` stand within `watch` of a drone in `tracked` (`positions` indexed by
-/// drone, `swarm_grid` holding every drone where `positions` has it), asked from the smaller
-/// side: a sprite among many idle drones (`run gun --drones 250`: 140 candidates a trial,
-/// each once a grid query, for a sprite of 19) asks from the tracked drones, a large display
-/// with few idle drones from the candidates.
-fn near_tracked(
-    positions: &[Vec3],
-    swarm_grid: &SpatialHash,
-    tracked: &BitSet,
-    candidates: &[usize],
+/// drone, `swarm_grid` holding every drone where `positions` has it).
+struct NearTracked<'a> {
+    positions: &'a [Vec3],
+    swarm_grid: &'a SpatialHash,
+    tracked: &'a BitSet,
+    candidates: &'a [usize],
     watch: f32,
-) -> BitSet {
-    if tracked.count_ones() <= candidates.len() {
-        near_tracked_from_tracked(positions, swarm_grid, tracked, candidates, watch)
-    } else {
-        near_tracked_from_candidates(positions, tracked, candidates, watch)
-    }
 }
 
-/// [`near_tracked`] by a query of the swarm's grid around each tracked drone.
-fn near_tracked_from_tracked(
-    positions: &[Vec3],
-    swarm_grid: &SpatialHash,
-    tracked: &BitSet,
-    candidates: &[usize],
-    watch: f32,
-) -> BitSet {
-    let mut candidate = BitSet::new(positions.len());
-    for &i in candidates {
-        candidate.set(i, true);
+impl NearTracked<'_> {
+    /// The answer, asked from the smaller side: a sprite among many idle drones (`run gun
+    /// --drones 250`: 140 candidates a trial, each once a grid query, for a sprite of 19) asks
+    /// from the tracked drones, a large display with few idle drones from the candidates.
+    fn find(&self) -> BitSet {
+        if self.tracked.count_ones() <= self.candidates.len() {
+            self.asking_the_tracked()
+        } else {
+            self.asking_the_candidates()
+        }
     }
-    let mut near = BitSet::new(positions.len());
-    for u in tracked.ones() {
-        let at = positions[u];
-        swarm_grid.for_each_near(at, watch, |i| {
-            let i = i as usize;
-            if candidate.get(i) && positions[i].distance(at) < watch {
-                near.set(i, true);
-            }
-        });
-    }
-    near
-}
 
-/// [`near_tracked`] by a query around each candidate of a grid of the tracked drones alone,
-/// in cells of `watch` (the swarm's grid has cells a few times smaller: asked of it, this was
-/// half of `run gun --drones 250 --buffer 20`'s replan time).
-fn near_tracked_from_candidates(
-    positions: &[Vec3],
-    tracked: &BitSet,
-    candidates: &[usize],
-    watch: f32,
-) -> BitSet {
-    let mut tracked_grid = SpatialHash::new(watch);
-    for u in tracked.ones() {
-        tracked_grid.insert(positions[u], u as u32);
+    /// By a query of the swarm's grid around each tracked drone.
+    fn asking_the_tracked(&self) -> BitSet {
+        let positions = self.positions;
+        let mut candidate = BitSet::new(positions.len());
+        for &i in self.candidates {
+            candidate.set(i, true);
+        }
+        let mut near = BitSet::new(positions.len());
+        for u in self.tracked.ones() {
+            let at = positions[u];
+            self.swarm_grid.for_each_near(at, self.watch, |i| {
+                let i = i as usize;
+                if candidate.get(i) && positions[i].distance(at) < self.watch {
+                    near.set(i, true);
+                }
+            });
+        }
+        near
     }
-    let mut near = BitSet::new(positions.len());
-    for &i in candidates {
-        let from = positions[i];
-        let close = tracked_grid.any_near(from, watch, |u| {
-            positions[u as usize].distance(from) < watch
-        });
-        near.set(i, close);
+
+    /// By a query around each candidate of a grid of the tracked drones alone, in cells of
+    /// `watch` (the swarm's grid has cells a few times smaller: asked of it, this was half of
+    /// `run gun --drones 250 --buffer 20`'s replan time).
+    fn asking_the_candidates(&self) -> BitSet {
+        let positions = self.positions;
+        let mut tracked_grid = SpatialHash::new(self.watch);
+        for u in self.tracked.ones() {
+            tracked_grid.insert(positions[u], u as u32);
+        }
+        let mut near = BitSet::new(positions.len());
+        for &i in self.candidates {
+            let from = positions[i];
+            let close = tracked_grid.any_near(from, self.watch, |u| {
+                positions[u as usize].distance(from) < self.watch
+            });
+            near.set(i, close);
+        }
+        near
     }
-    near
 }
 
 #[cfg(test)]
@@ -406,10 +402,15 @@ mod tests {
                     _ => {}
                 }
             }
-            let from_tracked =
-                near_tracked_from_tracked(&positions, &swarm_grid, &tracked, &candidates, watch);
-            let from_candidates =
-                near_tracked_from_candidates(&positions, &tracked, &candidates, watch);
+            let query = NearTracked {
+                positions: &positions,
+                swarm_grid: &swarm_grid,
+                tracked: &tracked,
+                candidates: &candidates,
+                watch,
+            };
+            let from_tracked = query.asking_the_tracked();
+            let from_candidates = query.asking_the_candidates();
             let brute: Vec<usize> = candidates
                 .iter()
                 .copied()
