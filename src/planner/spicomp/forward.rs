@@ -319,8 +319,9 @@ struct NearTracked<'a> {
 
 impl NearTracked<'_> {
     /// The answer, asked from the smaller side: a sprite among many idle drones (`run gun
-    /// --drones 250`: 140 candidates a trial, each once a grid query, for a sprite of 19) asks
-    /// from the tracked drones, a large display with few idle drones from the candidates.
+    /// --drones 250`: 140 candidates a trial, each asked three grid queries, for a sprite of
+    /// 19) asks from the tracked drones, a large display with few idle drones from the
+    /// candidates.
     fn find(&self) -> BitSet {
         if self.tracked.count_ones() <= self.candidates.len() {
             self.asking_the_tracked()
