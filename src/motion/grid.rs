@@ -40,7 +40,7 @@ pub struct SpatialHash {
 /// `x.floor() as i32` without `floor`: on the x86-64 baseline (no SSE4.1) `floor` is a
 /// library call, and cell lookups were a tenth of the planner's time in it
 /// (`run gun --drones 250 --buffer 20`).
-fn floor_to_i32(x: f32) -> i32 {
+pub(crate) fn floor_to_i32(x: f32) -> i32 {
     let truncated = x as i32;
     truncated - i32::from(x < truncated as f32)
 }

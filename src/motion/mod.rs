@@ -8,6 +8,7 @@ mod limits;
 mod separation;
 mod trajectory;
 
+pub(crate) use grid::floor_to_i32;
 pub use grid::{Cell, CellRange, SpatialHash};
 pub use limits::Limits;
 pub use separation::{DelayedMove, closest_approach, min_distance_delayed, min_distance_paths};

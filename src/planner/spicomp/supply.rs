@@ -18,6 +18,7 @@
 //! elsewhere (none while the game anticipates pixels).
 
 use super::*;
+use crate::motion::floor_to_i32;
 
 /// Side of a demand bin, metres (about two canvas cells).
 const BIN: f32 = 4.5;
@@ -222,7 +223,7 @@ impl DemandMap {
     }
 }
 
-/// The bins of `lit` and the eight around each.
+/// The `bins` and the eight around each.
 fn neighbourhood(bins: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)> {
     // Each bin once: a sprite's pixels share a few bins, so the neighbours are added per
     // bin, not nine times per pixel.
@@ -239,7 +240,7 @@ fn neighbourhood(bins: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)
 }
 
 fn bin_of((u, v): (f32, f32)) -> (i32, i32) {
-    ((u / BIN).floor() as i32, (v / BIN).floor() as i32)
+    (floor_to_i32(u / BIN), floor_to_i32(v / BIN))
 }
 
 /// Adds `weight` to the bin of each of `pixels` (lateral coordinates along `a` and `b`), and
@@ -389,7 +390,7 @@ impl Spicomp {
                 .into_iter()
                 .map(bin_at),
         );
-        // Pixels anticipated outrank the floor away from the lit picture: that floor holds
+        // Pixels anticipated outrank the floor away from the hops: that floor holds
         // one drone in nearly every bin, and with it kept few drones were free to go (an
         // invaders wave's bins gained 8 drones in 5 s of the 135 wanted).
         let keep_away = if claimed > 0.0 {
