@@ -343,7 +343,8 @@ impl Forecast {
         })
     }
 
-    /// The pixels of the game's anticipated entities, drawn alone on the canvas.
+    /// The pixels of the game's anticipated entities, drawn alone on the canvas, and where
+    /// those drawn off it will come into view (see [`SkyCanvas::entry_positions`]).
     fn anticipated_pixels(&self) -> Result<Vec<glam::Vec3>, EngineError> {
         let entities = self.game.anticipated(&self.world);
         if entities.is_empty() {
@@ -362,7 +363,9 @@ impl Forecast {
                 tick: scratch.tick,
                 source,
             })?;
-        Ok(frame.pixels().iter().map(|p| p.position).collect())
+        let mut pixels: Vec<glam::Vec3> = frame.pixels().iter().map(|p| p.position).collect();
+        pixels.extend(self.canvas.entry_positions(&scratch));
+        Ok(pixels)
     }
 }
 

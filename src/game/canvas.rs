@@ -171,6 +171,31 @@ impl SkyCanvas {
         Ok((Frame::from_separated(pixels)?, keys))
     }
 
+    /// Where the lit sprite pixels of `world` that lie off the canvas will come into view if
+    /// their sprites move onto it: each at the canvas cell nearest it, one position per pixel
+    /// (several may share a cell). A wave drawn above the display flies in row by row, and
+    /// every row needs its fresh drones at the top edge. (Waiting behind their own cells in the
+    /// parking's margin instead, the invaders' waves went short more: debug seeds 200–239,
+    /// 579 frames short against 464.)
+    pub(crate) fn entry_positions(&self, world: &World) -> Vec<Vec3> {
+        let (w, h) = (self.columns as f32, self.rows as f32);
+        let mut entering = Vec::new();
+        for e in world.entities() {
+            let origin = match e.motion {
+                Motion::Tracked => e.position,
+                Motion::Hopping => e.position.round(),
+            };
+            for p in e.sprite.pixels.iter().filter(|p| !p.color.is_dark()) {
+                let cell = origin + Vec2::new(p.dx as f32, p.dy as f32);
+                let on_canvas = cell.clamp(Vec2::ZERO, Vec2::new(w - 1.0, h - 1.0));
+                if cell.distance(on_canvas) > 0.01 {
+                    entering.push(self.to_sky(on_canvas));
+                }
+            }
+        }
+        entering
+    }
+
     /// The tracking specification Ω between two rasterised frames: each tracked sprite pixel
     /// present in both, moving at most `reach` metres, keeps its drone. Then, within each
     /// sprite, pixels left over on both sides pair up, nearest first, where they are at most
@@ -353,6 +378,46 @@ mod tests {
             canvas.rasterize(&world),
             Err(FrameError::NotFinite { .. })
         ));
+    }
+
+    /// A sprite drawn partly off the canvas comes into view at the edge: its off-canvas pixels
+    /// are where the edge cell nearest each is, one position per pixel, and its pixels on the
+    /// canvas are not among them (the rasteriser draws those).
+    #[test]
+    fn off_canvas_pixels_enter_at_the_nearest_edge_cell() {
+        let canvas = canvas();
+        let mut world = World::new(20, 20, 1);
+        let square = Arc::new(Sprite::from_rows(&["###", "###", "###"], |_| Rgb::WHITE));
+        let bar = Arc::new(Sprite::from_rows(&["###"], |_| Rgb::WHITE));
+        // Rows 18 to 20 of a 20-row canvas: its third row is above the top.
+        world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(5.0, 18.0),
+            square,
+            Motion::Tracked,
+        ));
+        // Columns -2 to 0: two of its cells are left of the canvas.
+        world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(-2.0, 5.0),
+            bar,
+            Motion::Hopping,
+        ));
+        let mut entering = canvas.entry_positions(&world);
+        let key = |p: &Vec3| (p.x.to_bits(), p.z.to_bits());
+        entering.sort_by_key(key);
+        let mut expected = vec![
+            canvas.to_sky(Vec2::new(5.0, 19.0)),
+            canvas.to_sky(Vec2::new(6.0, 19.0)),
+            canvas.to_sky(Vec2::new(7.0, 19.0)),
+            canvas.to_sky(Vec2::new(0.0, 5.0)),
+            canvas.to_sky(Vec2::new(0.0, 5.0)),
+        ];
+        expected.sort_by_key(key);
+        assert_eq!(entering, expected);
+        let (frame, _) = canvas.rasterize(&world).unwrap();
+        assert_eq!(frame.len(), 6 + 1, "the rest is on the canvas");
+        assert!(canvas.entry_positions(&World::new(20, 20, 1)).is_empty());
     }
 
     /// An invader turning into an explosion: a new sprite whose pixels lie near the old ones

@@ -400,11 +400,16 @@ fn a_hold_keeps_every_drone_still_and_lit_and_the_game_and_its_buffer_waiting() 
 /// foresee yet.
 struct Herald {
     anticipates: bool,
+    /// The anticipated wall: its bottom left cell, its width and its height in cells.
+    wall: (Vec2, i32, i32),
 }
 
 impl Herald {
     /// The anticipated wall's cells: columns 21–28, rows 11–13.
     const WALL: (Vec2, i32, i32) = (Vec2::new(21.0, 11.0), 8, 3);
+    /// A wall still mostly above the 16-row canvas: rows 15–20, so its top five rows would
+    /// fly in at the top edge.
+    const ENTERING_WALL: (Vec2, i32, i32) = (Vec2::new(21.0, 15.0), 8, 6);
 }
 
 impl Game for Herald {
@@ -439,15 +444,17 @@ impl Game for Herald {
         if !self.anticipates {
             return Vec::new();
         }
-        let (at, w, h) = Herald::WALL;
+        let (at, w, h) = self.wall;
         let sprite = Arc::new(Sprite::rect(w, h, Rgb::new(255, 80, 80)));
         vec![Entity::new(Tag::Enemy, at, sprite, Motion::Tracked)]
     }
 }
 
-/// Dark drones behind the herald's wall (within a cell of it, seen along the display normal)
-/// after 8 s of the game with nobody playing.
-fn dark_drones_behind_the_wall(anticipates: bool) -> usize {
+/// Dark drones behind the herald's wall on the canvas, or behind the canvas's top edge where
+/// it is above it (within a cell, seen along the display normal, up to the parking's margin
+/// above the top), after 8 s of the game with nobody playing.
+fn dark_drones_behind_the_wall(herald: Herald) -> usize {
+    let (at, w, h) = herald.wall;
     let config = EngineConfig {
         drones: 120,
         seed: 5,
@@ -459,11 +466,10 @@ fn dark_drones_behind_the_wall(anticipates: bool) -> usize {
         },
         ..EngineConfig::default()
     };
-    let mut e = Engine::new(Arc::new(Herald { anticipates }), config).expect("the herald plans");
+    let mut e = Engine::new(Arc::new(herald), config).expect("the herald plans");
     for _ in 0..80 {
         e.tick();
     }
-    let (at, w, h) = Herald::WALL;
     let lo = e.canvas().to_sky(at - Vec2::ONE);
     let hi = e.canvas().to_sky(at + Vec2::new(w as f32, h as f32));
     let show = e.show();
@@ -479,8 +485,14 @@ fn dark_drones_behind_the_wall(anticipates: bool) -> usize {
 #[test]
 fn hidden_drones_wait_behind_what_the_game_anticipates() {
     let wall = (Herald::WALL.1 * Herald::WALL.2) as usize;
-    let anticipated = dark_drones_behind_the_wall(true);
-    let unannounced = dark_drones_behind_the_wall(false);
+    let anticipated = dark_drones_behind_the_wall(Herald {
+        anticipates: true,
+        wall: Herald::WALL,
+    });
+    let unannounced = dark_drones_behind_the_wall(Herald {
+        anticipates: false,
+        wall: Herald::WALL,
+    });
     assert!(
         anticipated >= wall * 3 / 4,
         "{anticipated} dark drones wait behind the {wall}-pixel wall announced"
@@ -488,5 +500,22 @@ fn hidden_drones_wait_behind_what_the_game_anticipates() {
     assert!(
         anticipated >= unannounced + wall / 2,
         "announced {anticipated}, unannounced {unannounced} dark drones behind the wall"
+    );
+}
+
+/// A sprite anticipated above the display will fly in at its top edge, every row needing its
+/// fresh drones there: hidden drones wait behind the edge for the rows still above it, not only
+/// for the row already on the canvas (18 here; 7 when the rows above were left out).
+#[test]
+fn hidden_drones_wait_at_the_edge_where_an_anticipated_sprite_will_fly_in() {
+    let (_, w, h) = Herald::ENTERING_WALL;
+    let (wall, on_canvas) = ((w * h) as usize, w as usize);
+    let waiting = dark_drones_behind_the_wall(Herald {
+        anticipates: true,
+        wall: Herald::ENTERING_WALL,
+    });
+    assert!(
+        waiting >= 2 * on_canvas,
+        "{waiting} dark drones wait for the {wall}-pixel wall, {on_canvas} of its pixels on the canvas"
     );
 }

@@ -761,9 +761,10 @@ fn plan_pixel(engine: &Engine, frame: swarmcade::model::FrameId, drone: u32) -> 
 #[test]
 fn a_press_that_waits_for_its_plan_spares_the_swarm_a_hold() {
     use swarmcade::controller::{Driver, run_headless};
+    // Seed 249, flown here before, no longer goes short with every press taken at once.
     let fly = |press_wait: f64| {
-        let mut engine = budgeted_engine("gun", 249, |c| c.press_wait = press_wait);
-        run_headless(&mut engine, &mut Driver::Autoplay(249), 300, |_, _| {});
+        let mut engine = budgeted_engine("gun", 255, |c| c.press_wait = press_wait);
+        run_headless(&mut engine, &mut Driver::Autoplay(255), 300, |_, _| {});
         engine
     };
     // Held ticks and pixels flown short: what the shot's unplanned hops cost the player.

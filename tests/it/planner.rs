@@ -732,3 +732,75 @@ fn hidden_drones_park_near_the_demand_they_are_given() {
         near_corner(&without)
     );
 }
+
+/// A live show plans a frame short at its next attempt once all its trials have failed, even
+/// where a drone flying straight at full speed could just make its pixel: the frames below
+/// are planned in the same call, not left unplanned call after call. The planner flies at
+/// `reach_margin` of full speed, so the dot here, 4.78 m from the nearest dark drone and due
+/// in 0.6 s (0.598 s at full speed), is served by no trial and is not hopeless either. Without
+/// the live show's rule the frame fails every call.
+#[test]
+fn a_frame_that_failed_once_is_planned_short_at_its_next_attempt_in_a_live_show() {
+    const DOT_AT_TICK: u64 = 6;
+    let sprite = frame((0.0, 0.0), 2, 1, &[]);
+    let probe = FrameTree::new(sprite.clone(), 0, 0.1);
+    let opening = planner_for(&probe, 10, 1).unwrap();
+    let opening = opening.frame_plan(probe.root()).unwrap();
+    let dark = (0..opening.positions.len()).filter(|&i| !opening.drone_of.contains(&(i as u32)));
+    let farthest_right = dark
+        .map(|i| opening.positions[i])
+        .max_by(|a, b| a.x.total_cmp(&b.x))
+        .unwrap();
+    // In the display plane, to the right of that drone: nothing else is nearer.
+    let distance = 0.996 * Limits::default().reach(0.1 * DOT_AT_TICK as f64);
+    let sideways = (distance * distance - farthest_right.y * farthest_right.y).sqrt();
+    let dot = Vec3::new(farthest_right.x + sideways, 0.0, farthest_right.z);
+    let next = |tick: u64| {
+        let f = if tick >= DOT_AT_TICK {
+            with_dot_at(&sprite, dot)
+        } else {
+            sprite.clone()
+        };
+        (f, rigid_tracking(if tick > DOT_AT_TICK { 3 } else { 2 }))
+    };
+    let (tree, leaf) = chain_tree(DOT_AT_TICK + 8, &next);
+
+    let mut strict = planner_for(&tree, 10, 1).unwrap();
+    for call in 1..=2 {
+        match strict.plan(&tree) {
+            Err(PlanError::Unreachable {
+                tick: DOT_AT_TICK, ..
+            }) => {}
+            other => panic!("call {call}: the dot's frame fails: {other:?}"),
+        }
+        assert!(
+            strict.frame_plan(leaf).is_none(),
+            "nothing below it planned"
+        );
+    }
+
+    let mut live = planner_with(&tree, 10, 1, |p| p.short_when_unreachable = true).unwrap();
+    let report = live
+        .plan(&tree)
+        .expect("the dot's frame goes short on its second attempt, the rest is planned");
+    assert!(report.backtracks >= 1, "it failed once first: {report:?}");
+    assert_eq!(live.unplanned(&tree), 0);
+    assert_eq!(live.shortfalls(), 1);
+    let path = tree.path_from_root(leaf);
+    let shown: Vec<bool> = path[DOT_AT_TICK as usize..]
+        .iter()
+        .map(|&f| live.frame_plan(f).unwrap().drone_of[2] != swarmcade::model::NO_DRONE)
+        .collect();
+    assert!(!shown[0], "the dot's first frame is short");
+    assert!(
+        shown[1..].iter().all(|&s| s),
+        "and shown from the next: {shown:?}"
+    );
+    let counts = verify_branch(&tree, &live, &tree.branches()[0]).counts;
+    assert_eq!(counts.get(BreachKind::MissingPixel), 1, "{counts:?}");
+    assert_eq!(
+        counts.total(),
+        1 + counts.get(BreachKind::TrackingLeft),
+        "{counts:?}"
+    );
+}

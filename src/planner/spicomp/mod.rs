@@ -252,6 +252,15 @@ pub struct Spicomp {
     conveyor: supply::Conveyor,
     /// Frames this call planned short of pixels their parent did not miss.
     shortfalls: u32,
+    /// Unplanned frames whose trials have all failed once, in this call or an earlier one. In
+    /// a live show (`short_when_unreachable`) such a frame's next attempt — once its parent
+    /// is planned again, or in the next call — is planned short of what its trials cannot
+    /// serve, drones sent on their way to it. Failing attempt after attempt, a frame left
+    /// every frame below it unplanned: an invaders frame one pixel short (a drone 4.8 m away
+    /// could make it, but no trial found it a clear way) failed for seven ticks, and the
+    /// wave's frames below it were planned 3 ticks before they were due, 16 pixels short where
+    /// 12 ticks would have served them.
+    failed_before: FxHashSet<FrameId>,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -359,6 +368,7 @@ impl Spicomp {
             demand: supply::DemandMap::default(),
             conveyor: supply::Conveyor::default(),
             shortfalls: 0,
+            failed_before: FxHashSet::default(),
             params,
         };
         let root = tree.root();

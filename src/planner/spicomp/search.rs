@@ -28,6 +28,8 @@ impl Spicomp {
         // of the tree is still planned.
         let mut given_up: FxHashSet<FrameId> = FxHashSet::default();
         let mut first_error = None;
+        self.failed_before
+            .retain(|&f| tree.contains(f) && !self.plan.contains(f));
         while let Some(frame) = self.next_unplanned(tree, &given_up) {
             if let Some(budget) = self.params.time_budget
                 && start.elapsed() > budget
@@ -41,10 +43,12 @@ impl Spicomp {
             match self.plan_frame(tree, frame, &mut report, start) {
                 Ok(()) => {
                     planned_here.insert(frame);
+                    self.failed_before.remove(&frame);
                     report.planned_frames += 1;
                 }
                 Err(error) if error.is_budget_spent() => return Err(error),
                 Err(error) => {
+                    self.failed_before.insert(frame);
                     let target = self.backtrack_target(tree, frame, &planned_here, &backtracked);
                     match target {
                         Some(target) if report.backtracks < self.params.max_backtracks => {
@@ -205,6 +209,9 @@ impl Spicomp {
         let trial_setup = TrialSetup {
             upcoming: Arc::new(self.upcoming_hops(tree, frame)),
             excused: self.carried_short(tree, frame, &pixel_grid),
+            leave_short: self.params.short_when_unreachable
+                && self.params.backward_search
+                && self.failed_before.contains(&frame),
             pixel_grid,
             hopeless: RefCell::new(Hopeless {
                 // Before any trial: a trial's relocations take drones on the branch, and a
@@ -430,6 +437,7 @@ impl Spicomp {
         // second later) only left every frame below it unplanned and the drones that could
         // make the next frames whole waiting.
         let short_anyway = accept_short
+            || trial.leave_short
             || pending
                 .iter()
                 .all(|&p| excused[p] || self.is_hopeless(tree, frame, trial, p));
@@ -629,6 +637,10 @@ pub(super) struct TrialSetup {
     upcoming: Arc<Upcoming>,
     pixel_grid: Arc<SpatialHash>,
     excused: Vec<bool>,
+    /// The frame has failed before (see [`Spicomp::failed_before`]): what a trial leaves
+    /// without a drone goes short, with drones sent on their way to it, rather than the frame
+    /// failing again.
+    leave_short: bool,
     /// Pixels asked about so far, and whether no drone can reach them by the frame at all
     /// (see [`Spicomp::is_hopeless`]); the same for every trial, so found once.
     hopeless: RefCell<Hopeless>,

@@ -145,7 +145,10 @@ pub(super) struct DemandMap {
 
 /// Most of the idle hidden drones that pixels the game anticipates may claim: the rest stay
 /// spread by the demand the frame tree's games have now (shots, bombs, sprites changing).
-const MAX_ANTICIPATED_SHARE: f32 = 0.5;
+/// At a half, an invaders wave (150 pixels, 165 with its rows still above the display) could
+/// claim 125 of 250 hidden drones and came in short of the rest (debug seeds 200–239: 591
+/// frames short at a half, 464 at 0.7; on 200–219, 226 and 204 against 245 at 0.85).
+const MAX_ANTICIPATED_SHARE: f32 = 0.7;
 
 /// Weight a pixel of the forecast past the frame tree adds to its bin (fading likewise; as a
 /// pixel unserved: half of it was measured too, and did no better).
@@ -460,88 +463,168 @@ impl Spicomp {
             && plan.positions[i].dot(self.display_normal()) >= parking - 0.05
     }
 
+    /// The free place in the parking plane nearest `(u, v)` (lateral) in or next to `bin` for
+    /// drone `i` to step down into: on a lattice a clearance apart around the bin's centre,
+    /// with no other drone of `draft` within a clearance of it. Stepping straight down
+    /// wherever it arrived, a drone met the bin's parked drones, waited halfway between lane
+    /// and parking and blocked the lane for those behind it (an invaders wave's bins held 35
+    /// of the 115 drones wanted after ten seconds, 80 drones in the lane).
+    fn landing_place(
+        &self,
+        draft: &Draft,
+        i: usize,
+        (u, v): (f32, f32),
+        bin: (i32, i32),
+        parking: f32,
+    ) -> Option<(f32, f32)> {
+        // Three places either way: inside the bin alone (one either way), a crowded bin had no
+        // room and the debug seeds' invaders went 725 frames short, not 635.
+        const REACH_IN_PLACES: i32 = 3;
+        let (a, b) = self.lateral_axes();
+        let normal = self.display_normal();
+        let clearance = self.clearance();
+        let spacing = clearance * 1.05;
+        let (cu, cv) = bin_centre(bin);
+        let mut places: Vec<(f32, i32, i32)> = (-REACH_IN_PLACES..=REACH_IN_PLACES)
+            .flat_map(|x| (-REACH_IN_PLACES..=REACH_IN_PLACES).map(move |y| (x, y)))
+            .map(|(x, y)| {
+                let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
+                ((pu - u).hypot(pv - v), x, y)
+            })
+            .collect();
+        places.sort_by(|p, q| p.0.total_cmp(&q.0).then((p.1, p.2).cmp(&(q.1, q.2))));
+        places.into_iter().find_map(|(_, x, y)| {
+            let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
+            let at = a * pu + b * pv + normal * parking;
+            self.queries.set(self.queries.get() + 1);
+            let taken = at.z < 1.0
+                || draft.grid.any_near(at, clearance, |d| {
+                    d as usize != i && draft.plan.positions[d as usize].distance(at) < clearance
+                });
+            (!taken).then_some((pu, pv))
+        })
+    }
+
     /// Moves idle hidden drones one step along the conveyor: out of the parking plane into
-    /// the lane, across it towards the bin each is bound for, and back into the parking plane
-    /// there (or where it is, bound nowhere). Returns how many moved.
+    /// the lane, across it towards the bin each is bound for, over a free place there and
+    /// back into the parking plane (or where it is, bound nowhere). Returns how many moved.
+    ///
+    /// Drones are asked in passes: one whose move meets a drone that has not moved yet asks
+    /// again once the others have. Asked once each in drone order, a drone behind another in
+    /// the lane met it where it stood, before its own move was made: nine in ten of the
+    /// blocked moves of an invaders wave's flow were such, and half the lane waited each step.
     pub(super) fn convey_idle(&self, parent: FrameId, draft: &mut Draft) -> usize {
-        let Some(transit) = self.params.transit else {
-            return 0;
-        };
-        if self.conveyor.goals.is_empty() {
+        const PASSES: usize = 4;
+        if self.params.transit.is_none() || self.conveyor.goals.is_empty() {
             return 0;
         }
-        let parent_plan = self.plan.get(parent).expect("parent planned");
-        let positions = &parent_plan.positions;
-        let normal = self.display_normal();
-        let (a, b) = self.lateral_axes();
-        let parking = transit.parking;
-        let lane = parking + transit.offset;
-        let reach = self.limits.reach(self.step) * self.params.reach_margin;
-        let clearance = self.clearance();
+        let positions = &self.plan.get(parent).expect("parent planned").positions;
+        let mut waiting: Vec<usize> = (0..self.drones).collect();
         let mut moved = 0;
-        for i in 0..self.drones {
-            if !self.in_stock(parent_plan, i) || !draft.is_free(i, positions) {
-                continue;
-            }
-            let at = positions[i];
-            let depth = at.dot(normal);
-            let parked = self.is_parked(at);
-            let goal = self.conveyor.goals.get(&(i as u32));
-            if (parked && goal.is_none()) || draft.awaits_hop(at) {
-                continue;
-            }
-            let (u, v) = (at.dot(a), at.dot(b));
-            let across = goal.map_or(Vec3::ZERO, |&goal| {
-                let (gu, gv) = bin_centre(goal);
-                a * (gu - u) + b * (gv - v)
-            });
-            let arrived =
-                goal.is_none_or(|&goal| goal == bin_of((u, v))) || across.length() < BIN / 2.0;
-            let to = if parked {
-                if arrived {
-                    continue;
+        for _ in 0..PASSES {
+            let before = moved;
+            waiting.retain(|&i| match self.conveyor_step(parent, draft, i) {
+                Some(ConveyorStep::Move(to)) => {
+                    draft.move_to(i, to, 0.0, positions);
+                    draft.own.set(i, true);
+                    draft.loose.set(i, true);
+                    draft.conveyed.set(i, true);
+                    moved += 1;
+                    false
                 }
-                at + normal * (lane - depth).min(reach)
-            } else if arrived {
-                at - normal * (depth - parking).min(reach)
-            } else if depth < lane - 0.05 {
-                at + normal * (lane - depth).min(reach)
-            } else {
-                at + across.clamp_length_max(reach)
-            };
-            let mv = DelayedMove {
-                from: at,
-                to,
-                delay: 0.0,
-            };
-            // Where the straight move is taken, a little to either side.
-            let sidestep = 0.5 * reach;
-            let chosen = [
-                to,
-                to + b * sidestep,
-                to - b * sidestep,
-                to + a * sidestep,
-                to - a * sidestep,
-            ]
-            .into_iter()
-            .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
-            .find(|&p| {
-                let mv = DelayedMove { to: p, ..mv };
-                !draft.blocks_open_pixel(p, clearance)
-                    && self
-                        .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
-                        .is_none()
+                Some(ConveyorStep::Blocked) => true,
+                None => false,
             });
-            if let Some(to) = chosen {
-                draft.move_to(i, to, 0.0, positions);
-                draft.own.set(i, true);
-                draft.loose.set(i, true);
-                draft.conveyed.set(i, true);
-                moved += 1;
+            if moved == before || waiting.is_empty() {
+                break;
             }
         }
         moved
     }
+
+    /// Drone `i`'s conveyor move this step, if it has one to make: where to, or blocked.
+    fn conveyor_step(&self, parent: FrameId, draft: &Draft, i: usize) -> Option<ConveyorStep> {
+        let transit = self.params.transit?;
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let positions = &parent_plan.positions;
+        if !self.in_stock(parent_plan, i) || !draft.is_free(i, positions) {
+            return None;
+        }
+        let at = positions[i];
+        let parked = self.is_parked(at);
+        let goal = self.conveyor.goals.get(&(i as u32));
+        if (parked && goal.is_none()) || draft.awaits_hop(at) {
+            return None;
+        }
+        let normal = self.display_normal();
+        let (a, b) = self.lateral_axes();
+        let (parking, depth) = (transit.parking, at.dot(normal));
+        let lane = parking + transit.offset;
+        let reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let (u, v) = (at.dot(a), at.dot(b));
+        let across = goal.map_or(Vec3::ZERO, |&goal| {
+            let (gu, gv) = bin_centre(goal);
+            a * (gu - u) + b * (gv - v)
+        });
+        let arrived =
+            goal.is_none_or(|&goal| goal == bin_of((u, v))) || across.length() < BIN / 2.0;
+        let to = if parked {
+            if arrived {
+                return None;
+            }
+            at + normal * (lane - depth).min(reach)
+        } else if arrived && depth >= lane - 0.05 {
+            // In the lane over its bin: over a free place in the parking plane first, then
+            // down, so it never waits halfway down in the way of the lane.
+            let bin = goal.copied().unwrap_or_else(|| bin_of((u, v)));
+            match self.landing_place(draft, i, (u, v), bin, parking) {
+                Some((lu, lv)) if (lu - u).hypot(lv - v) > 0.05 => {
+                    at + (a * (lu - u) + b * (lv - v)).clamp_length_max(reach)
+                }
+                _ => at - normal * (depth - parking).min(reach),
+            }
+        } else if arrived {
+            at - normal * (depth - parking).min(reach)
+        } else if depth < lane - 0.05 {
+            at + normal * (lane - depth).min(reach)
+        } else {
+            at + across.clamp_length_max(reach)
+        };
+        // Where the straight move is taken, a little to either side.
+        let sidestep = 0.5 * reach;
+        let clearance = self.clearance();
+        [
+            to,
+            to + b * sidestep,
+            to - b * sidestep,
+            to + a * sidestep,
+            to - a * sidestep,
+        ]
+        .into_iter()
+        .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
+        .find(|&p| {
+            let mv = DelayedMove {
+                from: at,
+                to: p,
+                delay: 0.0,
+            };
+            !draft.blocks_open_pixel(p, clearance)
+                && self
+                    .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
+                    .is_none()
+        })
+        .map_or(Some(ConveyorStep::Blocked), |to| {
+            Some(ConveyorStep::Move(to))
+        })
+    }
+}
+
+/// What a drone on the conveyor does this step.
+enum ConveyorStep {
+    /// Moves there.
+    Move(Vec3),
+    /// Waits: every place it could move to meets another drone's motion or an open pixel.
+    Blocked,
 }
 
 #[cfg(test)]
