@@ -11,8 +11,9 @@
 //! to appear whole). Each call binds drones to bins: a parked drone in a bin holding more
 //! than its share is bound for the nearest bin still short once the drones already bound
 //! for it are counted; it steps back out of the parking plane into the lane behind it,
-//! crosses that lane at full speed, and steps forward into the parking plane there. Every
-//! move is checked against the step's other motions; a drone that cannot move safely waits.
+//! crosses that lane at full speed, flies over a free place there and steps forward into the
+//! parking plane. Every move is checked against the step's other motions; a drone that cannot
+//! move safely waits, and is asked again once the others have moved.
 //! A bin keeps a floor of idle drones whatever its demand: three next to the hops the frame
 //! tree holds (where a sprite's next look or a shot's next spot needs them at once), one
 //! elsewhere (none while the game anticipates pixels).
