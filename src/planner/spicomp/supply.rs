@@ -486,15 +486,7 @@ impl Spicomp {
         let clearance = self.clearance();
         let spacing = clearance * 1.05;
         let (cu, cv) = bin_centre(bin);
-        let mut places: Vec<(f32, i32, i32)> = (-REACH_IN_PLACES..=REACH_IN_PLACES)
-            .flat_map(|x| (-REACH_IN_PLACES..=REACH_IN_PLACES).map(move |y| (x, y)))
-            .map(|(x, y)| {
-                let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
-                ((pu - u).hypot(pv - v), x, y)
-            })
-            .collect();
-        places.sort_by(|p, q| p.0.total_cmp(&q.0).then((p.1, p.2).cmp(&(q.1, q.2))));
-        places.into_iter().find_map(|(_, x, y)| {
+        let free = |(x, y): (i32, i32)| {
             let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
             let at = a * pu + b * pv + normal * parking;
             self.queries.set(self.queries.get() + 1);
@@ -503,7 +495,37 @@ impl Spicomp {
                     d as usize != i && draft.plan.positions[d as usize].distance(at) < clearance
                 });
             (!taken).then_some((pu, pv))
-        })
+        };
+        // Mostly the place right below is free: found without ranking the others (the ranking
+        // was a sixth of the conveyor's time at 16,000 drones). Only where two places tie for
+        // nearest is the ranking's tie-break needed.
+        let nearest_offset = |d: f32| {
+            let k = d / spacing;
+            let tie = (k - k.trunc()).abs() == 0.5;
+            (
+                (k.round() as i32).clamp(-REACH_IN_PLACES, REACH_IN_PLACES),
+                tie,
+            )
+        };
+        let ((x, tie_x), (y, tie_y)) = (nearest_offset(u - cu), nearest_offset(v - cv));
+        let unique_nearest = !tie_x && !tie_y;
+        if unique_nearest && let Some(place) = free((x, y)) {
+            return Some(place);
+        }
+        let mut places: Vec<(f32, i32, i32)> = (-REACH_IN_PLACES..=REACH_IN_PLACES)
+            .flat_map(|x| (-REACH_IN_PLACES..=REACH_IN_PLACES).map(move |y| (x, y)))
+            .map(|(x, y)| {
+                let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
+                ((pu - u).hypot(pv - v), x, y)
+            })
+            .collect();
+        places.sort_by(|p, q| p.0.total_cmp(&q.0).then((p.1, p.2).cmp(&(q.1, q.2))));
+        // The nearest, if asked above, is first in the ranking and taken.
+        let asked = usize::from(unique_nearest);
+        places
+            .into_iter()
+            .skip(asked)
+            .find_map(|(_, x, y)| free((x, y)))
     }
 
     /// Moves idle hidden drones one step along the conveyor: out of the parking plane into
@@ -519,12 +541,13 @@ impl Spicomp {
         if self.params.transit.is_none() || self.conveyor.goals.is_empty() {
             return 0;
         }
-        let positions = &self.plan.get(parent).expect("parent planned").positions;
+        let parent_plan = self.plan.get(parent).expect("parent planned");
+        let positions = &parent_plan.positions;
         let mut waiting: Vec<usize> = (0..self.drones).collect();
         let mut moved = 0;
         for _ in 0..PASSES {
             let before = moved;
-            waiting.retain(|&i| match self.conveyor_step(parent, draft, i) {
+            waiting.retain(|&i| match self.conveyor_step(parent_plan, draft, i) {
                 Some(ConveyorStep::Move(to)) => {
                     draft.move_to(i, to, 0.0, positions);
                     draft.own.set(i, true);
@@ -543,10 +566,15 @@ impl Spicomp {
         moved
     }
 
-    /// Drone `i`'s conveyor move this step, if it has one to make: where to, or blocked.
-    fn conveyor_step(&self, parent: FrameId, draft: &Draft, i: usize) -> Option<ConveyorStep> {
+    /// Drone `i`'s conveyor move this step from where `parent_plan` left it, if it has one to
+    /// make: where to, or blocked.
+    fn conveyor_step(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &Draft,
+        i: usize,
+    ) -> Option<ConveyorStep> {
         let transit = self.params.transit?;
-        let parent_plan = self.plan.get(parent).expect("parent planned");
         let positions = &parent_plan.positions;
         if !self.in_stock(parent_plan, i) || !draft.is_free(i, positions) {
             return None;
