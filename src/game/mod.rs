@@ -69,7 +69,8 @@ pub trait Game: Send + Sync {
     /// Entities the game expects to show soon that the frame tree cannot foresee yet, because
     /// they wait on something the player has still to do — the next wave, once the last
     /// invaders of this one are nearly down. Where they are drawn, the engine keeps hidden
-    /// drones waiting, so that a whole sprite appearing at once finds its drones a step away;
+    /// drones waiting (for their pixels off the canvas, at the edge where they will come in),
+    /// so that a whole sprite appearing at once finds its drones a step away;
     /// the frame tree sees a second ahead, and fetching a hundred drones from across the sky
     /// takes longer. Asked every few ticks of the world at the end of the planned frames;
     /// the default: nothing anticipated.
