@@ -1,4 +1,5 @@
-use super::world::{Motion, World};
+use super::sprite::SpritePixel;
+use super::world::{Entity, Motion, World};
 use crate::model::{Frame, FrameError, Pixel, TrackedPixel};
 use crate::motion::{Limits, SpatialHash, closest_approach};
 use glam::{Vec2, Vec3};
@@ -46,6 +47,19 @@ impl CanvasConfig {
             parking_cluster: 2.0 * limits.safe_distance * std::f32::consts::SQRT_2,
         }
     }
+}
+
+/// Each of `e`'s sprite pixels with the canvas cell it is drawn at: hopping sprites snap to
+/// whole cells.
+fn drawn_cells(e: &Entity) -> impl Iterator<Item = (&SpritePixel, Vec2)> {
+    let origin = match e.motion {
+        Motion::Tracked => e.position,
+        Motion::Hopping => e.position.round(),
+    };
+    e.sprite
+        .pixels
+        .iter()
+        .map(move |p| (p, origin + Vec2::new(p.dx as f32, p.dy as f32)))
 }
 
 /// The key of a frame pixel: which entity's which sprite pixel it is, and whether it tracks.
@@ -138,19 +152,10 @@ impl SkyCanvas {
         let mut grid = SpatialHash::new(2.0 * hide_within);
         let mut pixels: Vec<Pixel> = Vec::new();
         let mut keys = Vec::new();
-        let (w, h) = (self.columns as f32, self.rows as f32);
         for i in order {
             let e = &world.entities()[i];
-            let origin = match e.motion {
-                Motion::Tracked => e.position,
-                Motion::Hopping => e.position.round(),
-            };
-            for (k, p) in e.sprite.pixels.iter().enumerate() {
-                let cell = origin + Vec2::new(p.dx as f32, p.dy as f32);
-                if cell.x < -0.01 || cell.y < -0.01 || cell.x > w - 0.99 || cell.y > h - 0.99 {
-                    continue;
-                }
-                if p.color.is_dark() {
+            for (k, (p, cell)) in drawn_cells(e).enumerate() {
+                if !self.on_canvas(cell) || p.color.is_dark() {
                     continue;
                 }
                 let at = self.to_sky(cell);
@@ -178,22 +183,21 @@ impl SkyCanvas {
     /// parking's margin instead, the invaders' waves went short more: debug seeds 200–239,
     /// 579 frames short against 464.)
     pub(crate) fn entry_positions(&self, world: &World) -> Vec<Vec3> {
+        let last = Vec2::new(self.columns as f32 - 1.0, self.rows as f32 - 1.0);
+        world
+            .entities()
+            .iter()
+            .flat_map(drawn_cells)
+            .filter(|&(p, cell)| !p.color.is_dark() && !self.on_canvas(cell))
+            .map(|(_, cell)| self.to_sky(cell.clamp(Vec2::ZERO, last)))
+            .collect()
+    }
+
+    /// Whether a sprite pixel drawn at `cell` shows on the canvas. Asked as "not off it", so a
+    /// non-finite cell counts as on it and the frame it is drawn into says what is wrong.
+    fn on_canvas(&self, cell: Vec2) -> bool {
         let (w, h) = (self.columns as f32, self.rows as f32);
-        let mut entering = Vec::new();
-        for e in world.entities() {
-            let origin = match e.motion {
-                Motion::Tracked => e.position,
-                Motion::Hopping => e.position.round(),
-            };
-            for p in e.sprite.pixels.iter().filter(|p| !p.color.is_dark()) {
-                let cell = origin + Vec2::new(p.dx as f32, p.dy as f32);
-                let on_canvas = cell.clamp(Vec2::ZERO, Vec2::new(w - 1.0, h - 1.0));
-                if cell.distance(on_canvas) > 0.01 {
-                    entering.push(self.to_sky(on_canvas));
-                }
-            }
-        }
-        entering
+        !(cell.x < -0.01 || cell.y < -0.01 || cell.x > w - 0.99 || cell.y > h - 0.99)
     }
 
     /// The tracking specification Ω between two rasterised frames: each tracked sprite pixel
