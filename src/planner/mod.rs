@@ -52,10 +52,10 @@ pub struct PlannerParams {
     /// [`Spicomp::shortfalls`], drones sent on their way to what it misses) instead of
     /// failing: a live show gains nothing by trying it again each tick until it is due, and the
     /// frames below it wait. Likewise a frame whose trials have all failed once is planned
-    /// short of what its trials leave unserved at its next attempt. Off (the default), such a frame fails with
-    /// [`PlanError::Unreachable`], as a scenario that cannot be flown should. The engine
-    /// turns it on where frames may go short at all (`EngineConfig::short_when_due` and a
-    /// longest hold).
+    /// short of what its trials leave unserved at its next attempt. Off (the default), such a
+    /// frame fails with [`PlanError::Unreachable`], as a scenario that cannot be flown should.
+    /// The engine turns it on where frames may go short at all (`EngineConfig::short_when_due`
+    /// and a longest hold).
     pub short_when_unreachable: bool,
     /// `ε` in the sampling weight `1 / (D + ε)`, metres.
     pub epsilon: f32,

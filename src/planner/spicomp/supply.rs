@@ -472,22 +472,28 @@ impl Spicomp {
     /// of the 115 drones wanted after ten seconds, 80 drones in the lane).
     fn landing_place(
         &self,
+        geometry: &LaneGeometry,
         draft: &Draft,
         i: usize,
         (u, v): (f32, f32),
         bin: (i32, i32),
-        parking: f32,
     ) -> Option<(f32, f32)> {
         // Three places either way: inside the bin alone (one either way), a crowded bin had no
         // room and the debug seeds' invaders went 725 frames short, not 635.
         const REACH_IN_PLACES: i32 = 3;
-        let (a, b) = self.lateral_axes();
-        let normal = self.display_normal();
-        let clearance = self.clearance();
+        let LaneGeometry {
+            normal,
+            a,
+            b,
+            parking,
+            clearance,
+            ..
+        } = *geometry;
         let spacing = clearance * 1.05;
         let (cu, cv) = bin_centre(bin);
+        let place = |x: i32, y: i32| (cu + x as f32 * spacing, cv + y as f32 * spacing);
         let free = |(x, y): (i32, i32)| {
-            let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
+            let (pu, pv) = place(x, y);
             let at = a * pu + b * pv + normal * parking;
             self.queries.set(self.queries.get() + 1);
             let taken = at.z < 1.0
@@ -515,7 +521,7 @@ impl Spicomp {
         let mut places: Vec<(f32, i32, i32)> = (-REACH_IN_PLACES..=REACH_IN_PLACES)
             .flat_map(|x| (-REACH_IN_PLACES..=REACH_IN_PLACES).map(move |y| (x, y)))
             .map(|(x, y)| {
-                let (pu, pv) = (cu + x as f32 * spacing, cv + y as f32 * spacing);
+                let (pu, pv) = place(x, y);
                 ((pu - u).hypot(pv - v), x, y)
             })
             .collect();
@@ -538,27 +544,42 @@ impl Spicomp {
     /// blocked moves of an invaders wave's flow were such, and half the lane waited each step.
     pub(super) fn convey_idle(&self, parent: FrameId, draft: &mut Draft) -> usize {
         const PASSES: usize = 4;
-        if self.params.transit.is_none() || self.conveyor.goals.is_empty() {
+        let Some(transit) = self.params.transit else {
+            return 0;
+        };
+        if self.conveyor.goals.is_empty() {
             return 0;
         }
+        let (a, b) = self.lateral_axes();
+        let geometry = LaneGeometry {
+            normal: self.display_normal(),
+            a,
+            b,
+            parking: transit.parking,
+            lane: transit.parking + transit.offset,
+            reach: self.limits.reach(self.step) * self.params.reach_margin,
+            clearance: self.clearance(),
+        };
         let parent_plan = self.plan.get(parent).expect("parent planned");
         let positions = &parent_plan.positions;
         let mut waiting: Vec<usize> = (0..self.drones).collect();
         let mut moved = 0;
         for _ in 0..PASSES {
             let before = moved;
-            waiting.retain(|&i| match self.conveyor_step(parent_plan, draft, i) {
-                Some(ConveyorStep::Move(to)) => {
-                    draft.move_to(i, to, 0.0, positions);
-                    draft.own.set(i, true);
-                    draft.loose.set(i, true);
-                    draft.conveyed.set(i, true);
-                    moved += 1;
-                    false
-                }
-                Some(ConveyorStep::Blocked) => true,
-                None => false,
-            });
+            waiting.retain(
+                |&i| match self.conveyor_step(&geometry, parent_plan, draft, i) {
+                    Some(ConveyorStep::Move(to)) => {
+                        draft.move_to(i, to, 0.0, positions);
+                        draft.own.set(i, true);
+                        draft.loose.set(i, true);
+                        draft.conveyed.set(i, true);
+                        moved += 1;
+                        false
+                    }
+                    Some(ConveyorStep::Blocked) => true,
+                    None => false,
+                },
+            );
             if moved == before || waiting.is_empty() {
                 break;
             }
@@ -570,11 +591,11 @@ impl Spicomp {
     /// make: where to, or blocked.
     fn conveyor_step(
         &self,
+        geometry: &LaneGeometry,
         parent_plan: &FramePlan,
         draft: &Draft,
         i: usize,
     ) -> Option<ConveyorStep> {
-        let transit = self.params.transit?;
         let positions = &parent_plan.positions;
         if !self.in_stock(parent_plan, i) || !draft.is_free(i, positions) {
             return None;
@@ -585,11 +606,16 @@ impl Spicomp {
         if (parked && goal.is_none()) || draft.awaits_hop(at) {
             return None;
         }
-        let normal = self.display_normal();
-        let (a, b) = self.lateral_axes();
-        let (parking, depth) = (transit.parking, at.dot(normal));
-        let lane = parking + transit.offset;
-        let reach = self.limits.reach(self.step) * self.params.reach_margin;
+        let LaneGeometry {
+            normal,
+            a,
+            b,
+            parking,
+            lane,
+            reach,
+            clearance,
+        } = *geometry;
+        let depth = at.dot(normal);
         let (u, v) = (at.dot(a), at.dot(b));
         let across = goal.map_or(Vec3::ZERO, |&goal| {
             let (gu, gv) = bin_centre(goal);
@@ -606,7 +632,7 @@ impl Spicomp {
             // In the lane over its bin: over a free place in the parking plane first, then
             // down, so it never waits halfway down in the way of the lane.
             let bin = goal.copied().unwrap_or_else(|| bin_of((u, v)));
-            match self.landing_place(draft, i, (u, v), bin, parking) {
+            match self.landing_place(geometry, draft, i, (u, v), bin) {
                 Some((lu, lv)) if (lu - u).hypot(lv - v) > 0.05 => {
                     at + (a * (lu - u) + b * (lv - v)).clamp_length_max(reach)
                 }
@@ -621,7 +647,6 @@ impl Spicomp {
         };
         // Where the straight move is taken, a little to either side.
         let sidestep = 0.5 * reach;
-        let clearance = self.clearance();
         [
             to,
             to + b * sidestep,
@@ -646,6 +671,20 @@ impl Spicomp {
             Some(ConveyorStep::Move(to))
         })
     }
+}
+
+/// The conveyor's geometry, the same for every drone of a call: the display's normal and
+/// lateral axes, the parking plane's and the lane's depths along the normal, a step's reach
+/// and the clearance kept.
+#[derive(Clone, Copy)]
+struct LaneGeometry {
+    normal: Vec3,
+    a: Vec3,
+    b: Vec3,
+    parking: f32,
+    lane: f32,
+    reach: f32,
+    clearance: f32,
 }
 
 /// What a drone on the conveyor does this step.
