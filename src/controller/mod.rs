@@ -257,7 +257,8 @@ pub fn probe_max_pixels(
 /// Pixels short in one frame from which [`EngineStats::held_by_sprite`] calls it a burst.
 pub const BURST_SHORT: usize = 20;
 
-/// Rehearsals [`rehearse_demand`] plays, each with other random options...
+/// Rehearsals [`rehearse_demand`] plays, each with other rolls of the game's bot (a bot that
+/// ignores its rolls plays them all alike)...
 const REHEARSALS: u64 = 4;
 /// ... and this many ticks long: 30 s each, so the demand they find covers most of the places
 /// a game uses, not only those of its first seconds (at 6 s, the conveyor left bare the places
@@ -270,11 +271,15 @@ const FORECAST_TICKS: u64 = 20;
 
 /// Where the game will need fresh drones: every position where a pixel appears that no tracked
 /// pixel carries in and no pixel of the frame before stands within a step's reach of — a
-/// bullet's next hop, a spark, a new sprite — over a few short rehearsals
-/// of the game with options picked at random (seeded), as the frame tree explores them. Hidden
-/// drones are parked near these places (see [`initial_formation`]): a relocation takes several
-/// ticks, and the drones near a busy place are used up in seconds if they are spread over the
-/// whole sky.
+/// bullet's next hop, a spark, a new sprite — over a few short rehearsals of the game played
+/// by its autoplay bot (its rolls seeded). Hidden drones are parked near these places (see
+/// [`initial_formation`]): a relocation takes several ticks, and the drones near a busy place
+/// are used up in seconds if they are spread over the whole sky.
+///
+/// The bot, not options at random: at random, the breakout paddle lost the ball within
+/// seconds and the invaders' ship died early, so the rehearsals never saw the bricks or the
+/// later waves, and drones were parked where a game in progress seldom goes (debug seeds
+/// 200–219: invaders 206 frames short at random, 121 with the bot; docs/experiments.md §6).
 fn rehearse_demand(
     game: &dyn Game,
     world: &World,
@@ -302,8 +307,8 @@ fn rehearse(
     rehearsal: u64,
 ) -> Result<Vec<glam::Vec3>, EngineError> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e4e_a25e ^ rehearsal);
-    fresh_pixels(game, world, canvas, reach, REHEARSAL_TICKS, |d| {
-        rng.random_range(0..d.options.len().max(1))
+    fresh_pixels(game, world, canvas, reach, REHEARSAL_TICKS, |world, d| {
+        game.autoplay(world, d, rng.random())
     })
 }
 
@@ -335,7 +340,7 @@ impl Forecast {
             &self.canvas,
             self.reach,
             FORECAST_TICKS,
-            |d| d.default,
+            |_, d| d.default,
         )?;
         Ok(ForecastDemand {
             fresh,
@@ -377,7 +382,7 @@ fn fresh_pixels(
     canvas: &SkyCanvas,
     reach: f32,
     ticks: u64,
-    mut choose: impl FnMut(&Decision) -> usize,
+    mut choose: impl FnMut(&World, &Decision) -> usize,
 ) -> Result<Vec<glam::Vec3>, EngineError> {
     let mut demand = Vec::new();
     let mut world = world.clone();
@@ -388,7 +393,7 @@ fn fresh_pixels(
         if world.game_over {
             break;
         }
-        let option = game.decision(&world).map(|d| choose(&d));
+        let option = game.decision(&world).map(|d| choose(&world, &d));
         step_world(game, &mut world, option);
         let (next, next_keys) = canvas
             .rasterize(&world)
@@ -1911,6 +1916,78 @@ mod tests {
         fn key_bindings(&self) -> Vec<KeyBinding> {
             Vec::new()
         }
+    }
+
+    /// A game lost at the first decision its player gets wrong (one every tick, "dodge" the
+    /// right one), in which a dot lights up at tick 30: only a player who keeps it going sees it.
+    struct Gauntlet;
+
+    impl Game for Gauntlet {
+        fn name(&self) -> &'static str {
+            "gauntlet"
+        }
+        fn title(&self) -> &'static str {
+            "Gauntlet"
+        }
+        fn description(&self) -> &'static str {
+            "dodge every tick, or lose"
+        }
+        fn canvas_size(&self) -> (u32, u32) {
+            (16, 8)
+        }
+        fn default_drones(&self) -> usize {
+            30
+        }
+        fn init(&self, _world: &mut World) {}
+        fn decision(&self, _world: &World) -> Option<Decision> {
+            Some(Decision {
+                options: vec!["wait", "dodge"],
+                default: 0,
+            })
+        }
+        fn update(&self, world: &mut World, chosen: Option<&'static str>) {
+            if chosen != Some("dodge") {
+                world.game_over = true;
+            } else if world.tick == 30 {
+                let dot = Arc::new(Sprite::dot(Rgb::new(255, 255, 255)));
+                world.spawn(Entity::new(
+                    Tag::Player,
+                    glam::Vec2::new(8.0, 4.0),
+                    dot,
+                    Motion::Tracked,
+                ));
+            }
+        }
+        fn key_bindings(&self) -> Vec<KeyBinding> {
+            Vec::new()
+        }
+        fn autoplay(&self, _world: &World, _decision: &Decision, _roll: u64) -> usize {
+            1
+        }
+    }
+
+    /// The rehearsals play as the game's bot does: options at random lose this game within a
+    /// few ticks (all four rehearsals lasting 30 ticks: a chance of 2^-120), so only the bot's
+    /// rehearsal finds where the dot will want a drone.
+    #[test]
+    fn the_rehearsals_play_as_the_bot_and_see_what_a_game_in_progress_shows() {
+        let limits = Limits::default();
+        let canvas = SkyCanvas::new(16, 8, CanvasConfig::for_limits(&limits), &limits);
+        let mut world = World::new(16, 8, 1);
+        Gauntlet.init(&mut world);
+        let demand = rehearse_demand(&Gauntlet, &world, &canvas, limits.reach(0.1), 1)
+            .expect("the rehearsals draw every frame");
+        assert!(!demand.is_empty(), "the dot of tick 30 is rehearsed");
+        let mut lit = world.clone();
+        while lit.tick < 31 {
+            step_world(&Gauntlet, &mut lit, Some(1));
+        }
+        let (frame, _) = canvas.rasterize(&lit).expect("draws");
+        let dot = frame.pixels()[0].position;
+        assert!(
+            demand.iter().all(|p| p.distance(dot) < 1e-3),
+            "all the demand is the dot's: {demand:?} against {dot}"
+        );
     }
 
     fn glider() -> Engine {

@@ -62,7 +62,10 @@ pub trait Game: Send + Sync {
     fn on_collision(&self, _world: &mut World, _a: EntityId, _b: EntityId) {}
     /// Keys and the options they choose.
     fn key_bindings(&self) -> Vec<KeyBinding>;
-    /// The autoplay bot's choice at a decision; defaults to a uniformly random option.
+    /// The autoplay bot's choice at a decision; defaults to a uniformly random option. The
+    /// engine also rehearses the game with it before the show to find where hidden drones will
+    /// be wanted, so a bot that plays as a player would (keeping the ball in play, shooting
+    /// the invaders) parks them where a game in progress needs them.
     fn autoplay(&self, _world: &World, decision: &Decision, roll: u64) -> usize {
         (roll % decision.options.len().max(1) as u64) as usize
     }

@@ -493,7 +493,7 @@ fn no_hold_outlasts_the_longest_hold() {
     let fly = |limit: Option<u32>| {
         // Presses taken at once: a press that waits for its plan holds less, and this test
         // is about the holds.
-        let mut engine = budgeted_engine("invaders", 1, |c| {
+        let mut engine = budgeted_engine("invaders", 8, |c| {
             c.degrade_after_held = limit;
             c.short_when_due = false;
             c.press_wait = 0.0;
@@ -543,7 +543,7 @@ fn no_hold_outlasts_the_longest_hold() {
 fn a_frame_that_cannot_be_served_whole_goes_short_on_time_instead_of_holding() {
     use swarmcade::controller::{Driver, run_headless};
     let fly = |short_when_due: bool| {
-        let mut engine = budgeted_engine("invaders", 1, |c| {
+        let mut engine = budgeted_engine("invaders", 8, |c| {
             c.short_when_due = short_when_due;
             c.press_wait = 0.0;
         });
