@@ -1967,8 +1967,8 @@ mod tests {
     }
 
     /// The rehearsals play as the game's bot does: options at random lose this game within a
-    /// few ticks (all four rehearsals lasting 30 ticks: a chance of 2^-120), so only the bot's
-    /// rehearsal finds where the dot will want a drone.
+    /// few ticks (any of the four rehearsals lasting to tick 30: a chance of about 2^-29), so
+    /// only the bot's rehearsals find where the dot will want a drone.
     #[test]
     fn the_rehearsals_play_as_the_bot_and_see_what_a_game_in_progress_shows() {
         let limits = Limits::default();
