@@ -598,6 +598,21 @@ fn a_drone_that_dodged_into_a_boxed_in_one_stops_instead() {
     assert_only_reported_breaches(&engine);
 }
 
+/// An idle drone gone dark inside a descending sprite, lit drones 1.7–2.6 m away on every
+/// side and a tracked pixel coming down at it, finds the narrow gap a little back and between
+/// two of them. The fixed dodge directions all missed it: frame 454 failed, the drone boxed
+/// in, on every tick from 442 to 452, and 31 frames from tick 438 went short of up to 12
+/// pixels.
+#[test]
+fn a_boxed_in_idle_drone_finds_the_gap_between_its_neighbours() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("invaders", 223, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(223), 470, |_, _| {});
+    let short = &engine.stats().short_frames;
+    assert!(short.is_empty(), "frames short (tick, missing): {short:?}");
+    assert_only_reported_breaches(&engine);
+}
+
 /// A drone relocating for a pixel in another branch that lights a pixel it passes on the way
 /// holds there before flying on: flown on at once, it left that pixel dark at its own frame's
 /// time, a step the verifier refused (the swarm held a tick at 104 here). With the step check

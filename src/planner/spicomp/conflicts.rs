@@ -225,6 +225,13 @@ impl Spicomp {
                     }
                 }
             }
+            // Off the fixed directions: the clearest gap within reach.
+            if let Some(to) = self.clearest_escape(parent_plan, draft, w, reach, delay as f32) {
+                draft.move_to(wi, to, delay as f32, &parent_plan.positions);
+                draft.own.set(wi, true);
+                draft.loose.set(wi, true);
+                return true;
+            }
             if hold == 0.0 {
                 break;
             }
@@ -238,6 +245,80 @@ impl Spicomp {
             return self.dodge_with_pushes(parent_plan, draft, w, away_from, threat, 0);
         }
         false
+    }
+
+    /// A place for idle drone `w` to step to, within `reach` and between the display and the
+    /// parking plane, whose whole move (after `delay`) keeps clear of everyone: points of a
+    /// lattice over the reachable half-ball, the ones farthest from every other drone's end
+    /// position first, each pushed a few times away from whoever still stands too near. The
+    /// fixed directions of [`Spicomp::dodge_with_pushes`] miss the narrow gaps: a drone gone
+    /// dark inside a descending sprite, with lit drones 1.7–2.6 m away on every side, is clear
+    /// only a little back and between two of them (invaders seed 223: boxed in on every tick
+    /// from 442 to 452, and 31 frames short).
+    fn clearest_escape(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &Draft,
+        w: u32,
+        reach: f32,
+        delay: f32,
+    ) -> Option<Vec3> {
+        /// Candidates refined and checked exactly, best first.
+        const CHECKED: usize = 12;
+        let from = parent_plan.positions[w as usize];
+        let normal = self.display_normal();
+        let clearance = self.clearance();
+        let (a, b) = if normal == Vec3::ZERO {
+            (Vec3::X, Vec3::Z)
+        } else {
+            normal.any_orthonormal_pair()
+        };
+        let depth = from.dot(normal);
+        let parking = self.params.transit.map_or(f32::INFINITY, |t| t.parking);
+        // Within reach, above the ground and between the display and the parking plane.
+        let bound = |mut to: Vec3| {
+            to = from + (to - from).clamp_length_max(reach);
+            if normal != Vec3::ZERO {
+                let d = to.dot(normal).clamp(depth.min(0.0), parking.max(depth));
+                to += normal * (d - to.dot(normal));
+            }
+            to
+        };
+        let neighbours = |to: Vec3| {
+            let mut near = Vec::new();
+            draft.grid.for_each_near(to, clearance * 1.5, |u| {
+                if u != w {
+                    near.push(draft.plan.positions[u as usize]);
+                }
+            });
+            near
+        };
+        let nearest = |to: Vec3, near: &[Vec3]| {
+            near.iter()
+                .map(|q| q.distance(to))
+                .fold(f32::INFINITY, f32::min)
+        };
+        let mut ranked: Vec<(f32, Vec3)> = escape_lattice(from, normal, (a, b), reach)
+            .map(|to| {
+                let to = bound(to);
+                (nearest(to, &neighbours(to)), to)
+            })
+            .collect();
+        ranked.sort_by(|x, y| y.0.total_cmp(&x.0));
+        ranked.truncate(CHECKED);
+        ranked.into_iter().find_map(|(_, to)| {
+            let to = pushed_apart(to, clearance, neighbours, bound);
+            let clear = to != from
+                && to.z >= 1.0
+                && nearest(to, &neighbours(to)) >= clearance
+                && !draft.blocks_open_pixel(to, clearance);
+            let mv = DelayedMove { from, to, delay };
+            (clear
+                && self
+                    .first_conflict(&parent_plan.positions, &draft.plan, &draft.grid, w, &mv)
+                    .is_none())
+            .then_some(to)
+        })
     }
 
     /// Moves idle drones that would stand too close to a pending pixel out of its way, so a
@@ -304,4 +385,52 @@ impl Spicomp {
         });
         hit
     }
+}
+
+/// Points within `reach` of `from`: 0–95 % of it back along `normal`, and sideways in the
+/// plane of `a` and `b` in twelve directions, as far as the rest of the reach allows.
+fn escape_lattice(
+    from: Vec3,
+    normal: Vec3,
+    (a, b): (Vec3, Vec3),
+    reach: f32,
+) -> impl Iterator<Item = Vec3> {
+    const DIRECTIONS: usize = 12;
+    [0.0, 0.25, 0.5, 0.75, 0.95]
+        .into_iter()
+        .flat_map(move |back| {
+            let back = back * reach;
+            let side_room = (reach * reach - back * back).max(0.0).sqrt();
+            let centre = from + normal * back;
+            std::iter::once(centre).chain([0.35, 0.7, 0.95].into_iter().flat_map(move |side| {
+                (0..DIRECTIONS).map(move |k| {
+                    let angle = k as f32 * std::f32::consts::TAU / DIRECTIONS as f32;
+                    centre + (a * angle.cos() + b * angle.sin()) * side * side_room
+                })
+            }))
+        })
+}
+
+/// `to` pushed away from the points `neighbours` finds within `clearance` of it (and a little
+/// more), a few times, kept within `bound`.
+fn pushed_apart(
+    mut to: Vec3,
+    clearance: f32,
+    neighbours: impl Fn(Vec3) -> Vec<Vec3>,
+    bound: impl Fn(Vec3) -> Vec3,
+) -> Vec3 {
+    const ROUNDS: usize = 6;
+    let wanted = clearance + 0.02;
+    for _ in 0..ROUNDS {
+        let push: Vec3 = neighbours(to)
+            .iter()
+            .filter(|q| q.distance(to) < wanted)
+            .map(|q| (to - *q).normalize_or_zero() * (wanted - q.distance(to)))
+            .sum();
+        if push == Vec3::ZERO {
+            break;
+        }
+        to = bound(to + push);
+    }
+    to
 }
