@@ -62,6 +62,61 @@ fn drawn_cells(e: &Entity) -> impl Iterator<Item = (&SpritePixel, Vec2)> {
         .map(move |p| (p, origin + Vec2::new(p.dx as f32, p.dy as f32)))
 }
 
+/// Pairs `(distance, parent pixel, child pixel)` into `tracked`, nearest first, each pixel
+/// in one pair at most (ties by index, for determinism).
+fn pair_nearest_first(mut pairs: Vec<(f32, u32, u32)>, tracked: &mut Vec<TrackedPixel>) {
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let (mut used_i, mut used_j) = (FxHashSet::default(), FxHashSet::default());
+    for (_, i, j) in pairs {
+        if !used_i.contains(&i) && !used_j.contains(&j) {
+            used_i.insert(i);
+            used_j.insert(j);
+            tracked.push(TrackedPixel { start: i, end: j });
+        }
+    }
+}
+
+/// A pixel that goes out pairs with a new one of another sprite within `reach` of it, nearest
+/// first: the drone flies on lit and changes colour. Left to a fresh drone, the new pixel
+/// could never be shown: the old pixel's drone holds it lit for most of the step and then
+/// gets only a third of a step's reach, so it stays within the safe distance of the new
+/// pixel, which no other drone may then take (the jumper's character jumping onto a platform
+/// cell it then hides: `run jumper --autoplay 206 --seed 206 -v`, frame 516 failed its replans
+/// with the nearest dark drone 2.65 m away).
+fn hand_over(
+    (parent, parent_keys): (&Frame, &[PixelKey]),
+    (child, child_keys): (&Frame, &[PixelKey]),
+    reach: f32,
+    tracked: &mut Vec<TrackedPixel>,
+) {
+    let mut gone = vec![true; parent.len()];
+    let mut new = vec![true; child.len()];
+    for w in tracked.iter() {
+        gone[w.start as usize] = false;
+        new[w.end as usize] = false;
+    }
+    let mut grid = SpatialHash::new(reach.max(0.1));
+    for (i, p) in parent.pixels().iter().enumerate() {
+        if gone[i] {
+            grid.insert(p.position, i as u32);
+        }
+    }
+    let mut pairs = Vec::new();
+    for (j, q) in child.pixels().iter().enumerate() {
+        if !new[j] {
+            continue;
+        }
+        grid.for_each_near(q.position, reach, |i| {
+            let d = parent.pixels()[i as usize].position.distance(q.position);
+            let other_sprite = parent_keys[i as usize].0 != child_keys[j].0;
+            if d <= reach && other_sprite {
+                pairs.push((d, i, j as u32));
+            }
+        });
+    }
+    pair_nearest_first(pairs, tracked);
+}
+
 /// The key of a frame pixel: which entity's which sprite pixel it is, and whether it tracks.
 pub(crate) type PixelKey = (u32, u32, bool);
 
@@ -206,7 +261,8 @@ impl SkyCanvas {
     /// `regroup` metres apart: a sprite that changes its look (an invader turning into an
     /// explosion, a ship changing colour) keeps the drones of the pixels that stay close,
     /// instead of every changed pixel needing a fresh drone next to one still holding the old
-    /// pixel lit.
+    /// pixel lit. Last, across sprites, a pixel that goes out hands its drone to a new pixel
+    /// of another sprite within `regroup` (see [`hand_over`]).
     pub(crate) fn tracking(
         parent: (&Frame, &[PixelKey]),
         child: (&Frame, &[PixelKey]),
@@ -265,16 +321,9 @@ impl SkyCanvas {
                     }
                 }
             }
-            pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
-            let (mut used_i, mut used_j) = (FxHashSet::default(), FxHashSet::default());
-            for (_, i, j) in pairs {
-                if !used_i.contains(&i) && !used_j.contains(&j) {
-                    used_i.insert(i);
-                    used_j.insert(j);
-                    tracked.push(TrackedPixel { start: i, end: j });
-                }
-            }
+            pair_nearest_first(pairs, &mut tracked);
         }
+        hand_over(parent, child, regroup, &mut tracked);
         tracked
     }
 
@@ -467,26 +516,47 @@ mod tests {
         }
     }
 
+    /// A dot that goes out and a dot of another sprite that comes in 0.2 cells (0.42 m) from
+    /// it: the old drone flies on to the new pixel. One 0.5 cells (1.06 m) off is out of reach
+    /// and needs a fresh drone; a hopping sprite's cell that stays where it was is its own
+    /// drone's already (the forward search serves it where it stands) and is not tracked.
     #[test]
-    fn pixels_of_different_sprites_are_not_regrouped() {
+    fn a_pixel_that_goes_out_hands_its_drone_to_a_new_one_of_another_sprite_within_reach() {
         let canvas = canvas();
         let reach = Limits::default().reach(0.1);
-        let mut world = World::new(20, 20, 1);
         let dot = Arc::new(Sprite::dot(Rgb::WHITE));
-        let a = world.spawn(Entity::new(
-            Tag::Enemy,
+        let track = |offset: f32| {
+            let mut world = World::new(20, 20, 1);
+            let a = world.spawn(Entity::new(
+                Tag::Enemy,
+                Vec2::new(5.0, 5.0),
+                dot.clone(),
+                Motion::Tracked,
+            ));
+            let parent = canvas.rasterize(&world).unwrap();
+            world.despawn(a);
+            world.spawn(Entity::new(
+                Tag::Enemy,
+                Vec2::new(5.0 + offset, 5.0),
+                dot.clone(),
+                Motion::Tracked,
+            ));
+            let child = canvas.rasterize(&world).unwrap();
+            SkyCanvas::tracking((&parent.0, &parent.1), (&child.0, &child.1), reach, reach)
+        };
+        assert_eq!(track(0.2), vec![TrackedPixel { start: 0, end: 0 }]);
+        assert!(track(0.5).is_empty(), "{:?}", track(0.5));
+
+        let mut world = World::new(20, 20, 1);
+        let bar = Arc::new(Sprite::from_rows(&["##"], |_| Rgb::WHITE));
+        let id = world.spawn(Entity::new(
+            Tag::Player,
             Vec2::new(5.0, 5.0),
-            dot.clone(),
-            Motion::Tracked,
+            bar,
+            Motion::Hopping,
         ));
         let parent = canvas.rasterize(&world).unwrap();
-        world.despawn(a);
-        world.spawn(Entity::new(
-            Tag::Enemy,
-            Vec2::new(5.2, 5.0),
-            dot,
-            Motion::Tracked,
-        ));
+        world.get_mut(id).unwrap().position = Vec2::new(6.0, 5.0);
         let child = canvas.rasterize(&world).unwrap();
         let tracked =
             SkyCanvas::tracking((&parent.0, &parent.1), (&child.0, &child.1), reach, reach);

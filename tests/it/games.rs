@@ -428,8 +428,11 @@ fn assert_degraded_frames_reported(stats: &swarmcade::controller::EngineStats, s
 #[test]
 fn holding_too_long_lets_the_stuck_frame_go_short_and_the_game_goes_on() {
     use swarmcade::controller::{Driver, run_headless};
-    // Presses taken at once, so this game holds long enough to test what ends a hold.
+    // Presses taken at once and too few drones to spare (a wave lights 192 pixels), so this
+    // game holds long enough to test what ends a hold (at its default count the planner no
+    // longer holds it 20 ticks in a row).
     let mut engine = budgeted_engine("invaders", 0, |c| {
+        c.drones = 230;
         c.degrade_after_held = Some(20);
         c.short_when_due = false;
         c.press_wait = 0.0;
