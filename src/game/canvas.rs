@@ -95,6 +95,10 @@ fn hand_over(
         gone[w.start as usize] = false;
         new[w.end as usize] = false;
     }
+    // Most frames of a scrolling or still picture track every pixel: nothing to pair.
+    if !gone.contains(&true) || !new.contains(&true) {
+        return;
+    }
     let mut grid = SpatialHash::new(reach.max(0.1));
     for (i, p) in parent.pixels().iter().enumerate() {
         if gone[i] {

@@ -163,11 +163,7 @@ impl Spicomp {
         let normal = self.display_normal();
         let in_plane = |d: Vec3| (d - normal * d.dot(normal)).normalize_or_zero();
         let away = in_plane(from - away_from);
-        let (a, b) = if normal == Vec3::ZERO {
-            (Vec3::X, Vec3::Z)
-        } else {
-            normal.any_orthonormal_pair()
-        };
+        let (a, b) = self.lateral_axes();
         let directions = [
             away,
             a,
@@ -268,11 +264,7 @@ impl Spicomp {
         let from = parent_plan.positions[w as usize];
         let normal = self.display_normal();
         let clearance = self.clearance();
-        let (a, b) = if normal == Vec3::ZERO {
-            (Vec3::X, Vec3::Z)
-        } else {
-            normal.any_orthonormal_pair()
-        };
+        let (a, b) = self.lateral_axes();
         let depth = from.dot(normal);
         let parking = self.params.transit.map_or(f32::INFINITY, |t| t.parking);
         // Within reach, above the ground and between the display and the parking plane.

@@ -219,11 +219,7 @@ impl Spicomp {
         let goal = if via_staging { staging } else { target };
         let heading = (goal - at).normalize_or_zero();
         let normal = self.display_normal();
-        let (side_a, side_b) = if normal == Vec3::ZERO {
-            (Vec3::X, Vec3::Z)
-        } else {
-            normal.any_orthonormal_pair()
-        };
+        let (side_a, side_b) = self.lateral_axes();
         for dir in [
             heading + normal,
             heading + side_a,

@@ -324,7 +324,7 @@ impl Spicomp {
     }
 
     /// Two unit vectors spanning the display plane.
-    fn lateral_axes(&self) -> (Vec3, Vec3) {
+    pub(super) fn lateral_axes(&self) -> (Vec3, Vec3) {
         let normal = self.display_normal();
         if normal == Vec3::ZERO {
             (Vec3::X, Vec3::Z)
