@@ -260,10 +260,12 @@ pub const BURST_SHORT: usize = 20;
 /// Rehearsals [`rehearse_demand`] plays, each with other rolls of the game's bot (a bot that
 /// ignores its rolls plays them all alike)...
 const REHEARSALS: u64 = 4;
-/// ... and this many ticks long: 30 s each, so the demand they find covers most of the places
+/// ... and this many ticks long: 60 s each, so the demand they find covers most of the places
 /// a game uses, not only those of its first seconds (at 6 s, the conveyor left bare the places
-/// the rehearsal had not seen; see docs/experiments.md §6).
-const REHEARSAL_TICKS: u64 = 300;
+/// the rehearsal had not seen; see docs/experiments.md §6). At 30 s they missed an invaders
+/// game's second wave, and with the conveyor's floor thinned where no demand is foreseen
+/// (see the planner's supply) the debug seeds' invaders went 239 frames short, not 151.
+const REHEARSAL_TICKS: u64 = 600;
 /// Ticks between two forecasts past the buffer (see [`Forecast`])...
 const FORECAST_EVERY: u64 = 5;
 /// ... and how far past it each looks.

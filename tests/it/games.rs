@@ -616,6 +616,21 @@ fn a_boxed_in_idle_drone_finds_the_gap_between_its_neighbours() {
     assert_only_reported_breaches(&engine);
 }
 
+/// The jumper's platforms scroll in at the right edge and free their drones at the left: the
+/// conveyor must carry the stock across, and a floor of one idle drone in every bin of the sky
+/// held it in place instead, far from any demand (here frames 286–294 went short of a
+/// platform's pixel at the right edge). Where no demand is foreseen the floor now keeps a drone
+/// in every other bin only, and the rest flow where the platforms come in.
+#[test]
+fn the_jumpers_stock_flows_to_where_the_platforms_come_in() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("jumper", 208, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(208), 300, |_, _| {});
+    let short = &engine.stats().short_frames;
+    assert!(short.is_empty(), "frames short (tick, missing): {short:?}");
+    assert_only_reported_breaches(&engine);
+}
+
 /// A drone relocating for a pixel in another branch that lights a pixel it passes on the way
 /// holds there before flying on: flown on at once, it left that pixel dark at its own frame's
 /// time, a step the verifier refused (the swarm held a tick at 104 here). With the step check

@@ -16,7 +16,8 @@
 //! move safely waits, and is asked again once the others have moved.
 //! A bin keeps a floor of idle drones whatever its demand: three next to the hops the frame
 //! tree holds (where a sprite's next look or a shot's next spot needs them at once), one
-//! elsewhere (none while the game anticipates pixels).
+//! elsewhere where demand is foreseen and one in every other bin where none is (none while
+//! the game anticipates pixels).
 
 use super::*;
 use crate::motion::floor_to_i32;
@@ -32,12 +33,22 @@ const BIN: f32 = 4.5;
 /// where they come in wanted 80 drones and had one (docs/experiments.md §6).
 const KEEP_NEAR_HOPS: f32 = 3.0;
 
-/// Idle drones a bin away from the hops keeps: one, so a ball or a shot crossing the
-/// empty sky still finds a drone near, and the rest free to move. Kept at three in every bin,
-/// the floor held 95 % or more of the idle drones in place in every game and the conveyor
-/// moved almost nothing; at none, the gun and breakout lost the drones their shots fly by
-/// (docs/experiments.md §6).
+/// Idle drones a bin away from the hops keeps where demand is foreseen (within
+/// [`FORESEEN_WITHIN`] bins of any): one, so a ball or a shot crossing the sky still finds a
+/// drone near, and the rest free to move. Kept at three in every bin, the floor held 95 % or
+/// more of the idle drones in place in every game and the conveyor moved almost nothing; at
+/// none, the gun and breakout lost the drones their shots fly by (docs/experiments.md §6).
+/// Farther from any demand the floor keeps one drone in every other bin (a checkerboard):
+/// there it serves only what nothing foresaw (a ball past the bricks), and a drone in every
+/// bin held most of the jumper's stock across a sky its platforms only scroll through, while
+/// the bins at the right edge where they come in stayed bare.
 const KEEP_AWAY_FROM_HOPS: f32 = 1.0;
+
+/// Bins around a bin with demand (rehearsed, unserved, forecast or anticipated) within which
+/// that demand counts as foreseen for the floor (see [`KEEP_AWAY_FROM_HOPS`]): three, about
+/// 13 m. At two, the breakout's ball met no drone in a top corner of the display three times
+/// in the sweep's 20 games (docs/experiments.md §6).
+const FORESEEN_WITHIN: i32 = 3;
 
 /// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]): which bin
 /// each moving drone is bound for.
@@ -227,15 +238,15 @@ impl DemandMap {
     }
 }
 
-/// The `bins` and the eight around each.
-fn neighbourhood(bins: impl Iterator<Item = (i32, i32)>) -> FxHashSet<(i32, i32)> {
+/// The `bins` and those within `radius` bins of each (the eight around each at 1).
+fn neighbourhood(bins: impl Iterator<Item = (i32, i32)>, radius: i32) -> FxHashSet<(i32, i32)> {
     // Each bin once: a sprite's pixels share a few bins, so the neighbours are added per
     // bin, not nine times per pixel.
     let bins: FxHashSet<(i32, i32)> = bins.collect();
     let mut near = FxHashSet::default();
     for &(x, y) in &bins {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
+        for dx in -radius..=radius {
+            for dy in -radius..=radius {
                 near.insert((x + dx, y + dy));
             }
         }
@@ -393,7 +404,9 @@ impl Spicomp {
             self.upcoming_hop_positions(tree, root)
                 .into_iter()
                 .map(bin_at),
+            1,
         );
+        let foreseen = neighbourhood(self.demand.bins(), FORESEEN_WITHIN);
         // Pixels anticipated outrank the floor away from the hops: that floor holds
         // one drone in nearly every bin, and with it kept few drones were free to go (an
         // invaders wave's bins gained 8 drones in 5 s of the 135 wanted).
@@ -405,8 +418,10 @@ impl Spicomp {
         let keep = |bin: (i32, i32)| {
             if near_hops.contains(&bin) {
                 KEEP_NEAR_HOPS
-            } else {
+            } else if foreseen.contains(&bin) || (bin.0 + bin.1).rem_euclid(2) == 0 {
                 keep_away
+            } else {
+                0.0
             }
         };
         let mut surplus: FxHashMap<(i32, i32), f32> = parked
