@@ -266,6 +266,11 @@ const REHEARSALS: u64 = 4;
 /// game's second wave, and with the conveyor's floor thinned where no demand is foreseen
 /// (see the planner's supply) the debug seeds' invaders went 239 frames short, not 151.
 const REHEARSAL_TICKS: u64 = 600;
+/// The demand a pixel seen in a rehearsal adds for the planner's supply: one unit per 30 s
+/// rehearsed, so a longer rehearsal sees more of the game without outweighing the demand the
+/// show itself brings (the pixels left unserved and those the forecast finds). At one unit
+/// each with 60 s rehearsals, the debug seeds' invaders went 150 frames short, not 111.
+const REHEARSED_WEIGHT: f32 = 300.0 / REHEARSAL_TICKS as f32;
 /// Ticks between two forecasts past the buffer (see [`Forecast`])...
 const FORECAST_EVERY: u64 = 5;
 /// ... and how far past it each looks.
@@ -741,7 +746,7 @@ impl Engine {
         params.trial_budget = None;
         params.work_budget = None;
         let mut planner = Spicomp::new(&tree, root_plan.clone(), limits, params.clone());
-        planner.set_demand(&demand);
+        planner.set_demand(&demand, REHEARSED_WEIGHT);
         let hold = config.planner.hold_fraction as f64 * config.step;
         let recorder = FlightRecorder::new(
             &tree.node(root).frame,
@@ -805,9 +810,10 @@ impl Engine {
                     seed: params.seed.wrapping_add(restart as u64 * 0x9e37_79b9),
                     ..params.clone()
                 };
-                let demand = self.planner.demand_points().to_vec();
+                let (demand, weight) = self.planner.demand_points();
+                let demand = demand.to_vec();
                 self.planner = Spicomp::new(&self.tree, root_plan.clone(), limits, reseeded);
-                self.planner.set_demand(&demand);
+                self.planner.set_demand(&demand, weight);
             }
             match self.planner.plan(&self.tree) {
                 Ok(_) => return Ok(()),

@@ -608,12 +608,7 @@ fn a_drone_that_dodged_into_a_boxed_in_one_stops_instead() {
 /// pixels.
 #[test]
 fn a_boxed_in_idle_drone_finds_the_gap_between_its_neighbours() {
-    use swarmcade::controller::{Driver, run_headless};
-    let mut engine = budgeted_engine("invaders", 223, |_| {});
-    run_headless(&mut engine, &mut Driver::Autoplay(223), 470, |_, _| {});
-    let short = &engine.stats().short_frames;
-    assert!(short.is_empty(), "frames short (tick, missing): {short:?}");
-    assert_only_reported_breaches(&engine);
+    assert_flies_whole("invaders", 223, 470);
 }
 
 /// The jumper's platforms scroll in at the right edge and free their drones at the left: the
@@ -623,9 +618,15 @@ fn a_boxed_in_idle_drone_finds_the_gap_between_its_neighbours() {
 /// in every other bin only, and the rest flow where the platforms come in.
 #[test]
 fn the_jumpers_stock_flows_to_where_the_platforms_come_in() {
+    assert_flies_whole("jumper", 208, 300);
+}
+
+/// Flies `game` as `run GAME --autoplay SEED --seed SEED --ticks TICKS` does and checks that no
+/// frame went short and the flight is clean.
+fn assert_flies_whole(game: &str, seed: u64, ticks: u64) {
     use swarmcade::controller::{Driver, run_headless};
-    let mut engine = budgeted_engine("jumper", 208, |_| {});
-    run_headless(&mut engine, &mut Driver::Autoplay(208), 300, |_, _| {});
+    let mut engine = budgeted_engine(game, seed, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(seed), ticks, |_, _| {});
     let short = &engine.stats().short_frames;
     assert!(short.is_empty(), "frames short (tick, missing): {short:?}");
     assert_only_reported_breaches(&engine);

@@ -143,6 +143,8 @@ fn ring(centre: (i32, i32), r: i32) -> impl Iterator<Item = (i32, i32)> {
 #[derive(Clone, Debug, Default)]
 pub(super) struct DemandMap {
     points: Vec<Vec3>,
+    /// The demand each of `points` adds.
+    point_weight: f32,
     weights: FxHashMap<(i32, i32), f32>,
     total: f32,
     /// Demand the planner failed to serve (pixels left short) and demand the forecast past the
@@ -172,15 +174,21 @@ const UNSERVED_WEIGHT: f32 = 4.0;
 const UNSERVED_FADE: f32 = 0.995;
 
 impl DemandMap {
-    /// The map of `points` (one unit of demand each) in the lateral coordinates `lateral`.
-    pub(super) fn new(points: &[Vec3], lateral: impl Fn(Vec3) -> (f32, f32)) -> DemandMap {
+    /// The map of `points` (`weight` units of demand each) in the lateral coordinates
+    /// `lateral`.
+    pub(super) fn new(
+        points: &[Vec3],
+        weight: f32,
+        lateral: impl Fn(Vec3) -> (f32, f32),
+    ) -> DemandMap {
         let mut map = DemandMap {
             points: points.to_vec(),
+            point_weight: weight,
             ..DemandMap::default()
         };
         for &p in points {
-            *map.weights.entry(bin_of(lateral(p))).or_default() += 1.0;
-            map.total += 1.0;
+            *map.weights.entry(bin_of(lateral(p))).or_default() += weight;
+            map.total += weight;
         }
         map
     }
@@ -279,10 +287,11 @@ fn bin_centre((a, b): (i32, i32)) -> (f32, f32) {
 
 impl Spicomp {
     /// Tells the planner where the game will need fresh drones (the rehearsed demand), so
-    /// idle hidden drones flow there ahead of time.
-    pub fn set_demand(&mut self, points: &[Vec3]) {
+    /// idle hidden drones flow there ahead of time. Each point weighs `weight` against the
+    /// pixels the planner fails to serve and those the forecast finds (4 each, fading).
+    pub fn set_demand(&mut self, points: &[Vec3], weight: f32) {
         let (a, b) = self.lateral_axes();
-        self.demand = DemandMap::new(points, |p| (p.dot(a), p.dot(b)));
+        self.demand = DemandMap::new(points, weight, |p| (p.dot(a), p.dot(b)));
     }
 
     /// Pixels the planner could not serve: supply flows there too.
@@ -329,9 +338,9 @@ impl Spicomp {
         );
     }
 
-    /// The demand given to [`Spicomp::set_demand`].
-    pub fn demand_points(&self) -> &[Vec3] {
-        &self.demand.points
+    /// The demand given to [`Spicomp::set_demand`], and the weight of each point.
+    pub fn demand_points(&self) -> (&[Vec3], f32) {
+        (&self.demand.points, self.demand.point_weight)
     }
 
     /// Two unit vectors spanning the display plane.
