@@ -415,7 +415,6 @@ impl Spicomp {
                 .map(bin_at),
             1,
         );
-        let foreseen = neighbourhood(self.demand.bins(), FORESEEN_WITHIN);
         // Pixels anticipated outrank the floor away from the hops: that floor holds
         // one drone in nearly every bin, and with it kept few drones were free to go (an
         // invaders wave's bins gained 8 drones in 5 s of the 135 wanted).
@@ -424,10 +423,16 @@ impl Spicomp {
         } else {
             KEEP_AWAY_FROM_HOPS
         };
+        // Where demand is foreseen matters only where that floor holds at all.
+        let foreseen = if keep_away > 0.0 {
+            neighbourhood(self.demand.bins(), FORESEEN_WITHIN)
+        } else {
+            FxHashSet::default()
+        };
         let keep = |bin: (i32, i32)| {
             if near_hops.contains(&bin) {
                 KEEP_NEAR_HOPS
-            } else if foreseen.contains(&bin) || (bin.0 + bin.1).rem_euclid(2) == 0 {
+            } else if (bin.0 + bin.1).rem_euclid(2) == 0 || foreseen.contains(&bin) {
                 keep_away
             } else {
                 0.0
