@@ -22,10 +22,37 @@ pub struct ParkingVolume {
     pub cluster: f32,
 }
 
+/// Where a hidden drone of the opening formation is placed, near what.
+#[derive(Copy, Clone)]
+enum Near {
+    /// Anywhere in the parking volume, so no corner of the sky is without hidden drones.
+    Anywhere,
+    /// Near a pixel of the opening frame (while there is room there): a sprite's next look.
+    Opening,
+    /// Near a point of the rehearsed demand: where pixels will appear that no drone carries in.
+    Demand,
+}
+
+/// The shares of the hidden drones, in turn. Thirds each until the twenty-seventh session,
+/// chosen when the rehearsals lasted 6 s; they last 4 × 60 s now, and their demand points earn
+/// two thirds. A third anywhere left the bullets of `experiment drones` at γ = 1.5 with no free
+/// drone within 8 m: 169 of 209 frames planned short at 1,000 drones (seeds 0–9) were new
+/// leaves whose pixel no drone could reach in time, the nearest 8–12 m away. With these shares
+/// failed ticks went 11.8 % → 8.2 % (seeds 0–9) and 8.3 % → 3.5 % (seeds 100–109);
+/// docs/experiments.md §6 has the games' sweep.
+const HIDDEN_SHARES: [Near; 6] = [
+    Near::Anywhere,
+    Near::Opening,
+    Near::Demand,
+    Near::Demand,
+    Near::Demand,
+    Near::Demand,
+];
+
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
 /// placed at random in `parking`, at least `spacing` (itself at least the safe distance) from
-/// every other drone: a third anywhere, a third near a pixel of the root, a third near a point
-/// of `demand` — where pixels will appear that no drone carries in (a game's
+/// every other drone: one in six anywhere, one in six near a pixel of the root, four in six
+/// near a point of `demand` (see [`HIDDEN_SHARES`]) — where pixels will appear that no drone carries in (a game's
 /// bullets, sparks, new sprites), one point per appearance, so busier places get more drones
 /// (see [`ParkingVolume::cluster`]; with no demand, near the root instead). Errors if there are
 /// fewer drones than pixels or the volume is too full.
@@ -69,13 +96,10 @@ pub fn initial_formation(
                 rng.random_range(parking.min.y..=parking.max.y),
                 rng.random_range(parking.min.z..=parking.max.z),
             );
-            // A third near where pixels will appear, a third near the opening's pixels (while
-            // there is room there), a third anywhere, so no corner of the sky is without
-            // hidden drones.
-            let centres = match positions.len() % 3 {
-                0 => &[][..],
-                1 => &root_pixels[..],
-                _ => demand,
+            let centres = match HIDDEN_SHARES[positions.len() % HIDDEN_SHARES.len()] {
+                Near::Anywhere => &[][..],
+                Near::Opening => &root_pixels[..],
+                Near::Demand => demand,
             };
             if parking.cluster > 0.0 && !centres.is_empty() && attempt < attempts_per_drone / 2 {
                 let near = centres[rng.random_range(0..centres.len())];
