@@ -461,7 +461,7 @@ impl Spicomp {
 
     /// Builds the broad phase and activity bits of a frame plan.
     fn aux_for(&self, plan: &FramePlan, parent: Option<&FramePlan>) -> FrameAux {
-        let mut grid = SpatialHash::new(self.query_radius());
+        let mut grid = SpatialHash::new(self.broad_phase_cell());
         let mut own = BitSet::new(self.drones);
         for (i, &p) in plan.positions.iter().enumerate() {
             grid.insert(p, i as u32);
@@ -494,6 +494,15 @@ impl Spicomp {
     /// How far apart two drones' end positions can be and still conflict within one step.
     fn query_radius(&self) -> f32 {
         self.clearance() + 2.0 * self.limits.reach(self.step)
+    }
+
+    /// The side of the broad phase's cells: twice the query radius, so a conflict query visits
+    /// 8 cells, not the 27 of cells the radius in size. A cell lookup costs more than passing
+    /// the extra neighbours it brings by the cheap bound (`surely_clear`): `run shapes --drones
+    /// 16000 --ticks 300 --autoplay 7 --seed 7` planned at a median of 41.7 → 32.7 ms a tick,
+    /// the same frames short (1.5 ×, 3 × and 4 × the radius: 35.2, 33.8 and 35.2 ms).
+    fn broad_phase_cell(&self) -> f32 {
+        2.0 * self.query_radius()
     }
 
     fn hold(&self) -> f64 {
