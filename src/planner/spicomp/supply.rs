@@ -547,14 +547,20 @@ impl Spicomp {
         if unique_nearest && let Some(place) = free((x, y)) {
             return Some(place);
         }
-        let mut places: Vec<(f32, i32, i32)> = (-REACH_IN_PLACES..=REACH_IN_PLACES)
-            .flat_map(|x| (-REACH_IN_PLACES..=REACH_IN_PLACES).map(move |y| (x, y)))
-            .map(|(x, y)| {
-                let (pu, pv) = place(x, y);
-                ((pu - u).hypot(pv - v), x, y)
-            })
-            .collect();
-        places.sort_by(|p, q| p.0.total_cmp(&q.0).then((p.1, p.2).cmp(&(q.1, q.2))));
+        // Ranked on the stack: this ranking was half of `landing_place`'s time at 16,000
+        // drones, most of it allocating and merging. The keys are distinct (a place's offsets
+        // break every tie), so the unstable sort ranks as a stable one would.
+        const SIDE: usize = 2 * REACH_IN_PLACES as usize + 1;
+        let mut places = [(0.0f32, 0i32, 0i32); SIDE * SIDE];
+        for (k, slot) in places.iter_mut().enumerate() {
+            let (x, y) = (
+                (k / SIDE) as i32 - REACH_IN_PLACES,
+                (k % SIDE) as i32 - REACH_IN_PLACES,
+            );
+            let (pu, pv) = place(x, y);
+            *slot = ((pu - u).hypot(pv - v), x, y);
+        }
+        places.sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then((p.1, p.2).cmp(&(q.1, q.2))));
         // The nearest, if asked above, is first in the ranking and taken.
         let asked = usize::from(unique_nearest);
         places
