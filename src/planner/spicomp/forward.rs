@@ -93,7 +93,7 @@ impl Spicomp {
         let normal = transit.normal.normalize_or_zero();
         let parking = transit.parking;
         let clearance = self.clearance();
-        let watch = clearance + 3.0 * self.limits.reach(self.step);
+        let watch = self.retreat_watch();
         // Free drones between the display and parking: the ones that may step back.
         let candidates: Vec<usize> = (0..self.drones)
             .filter(|&i| draft.is_free(i, &parent_plan.positions))
@@ -107,6 +107,7 @@ impl Spicomp {
         let near_tracked = NearTracked {
             positions: &draft.plan.positions,
             swarm_grid: &draft.grid,
+            tracked_grid: &draft.tracked_grid,
             tracked: &draft.tracked,
             candidates: &candidates,
             watch,
@@ -174,6 +175,20 @@ impl Spicomp {
                 draft.loose.set(i, true);
             }
         }
+    }
+
+    /// How near a tracked drone an idle drone between the display and parking starts back.
+    fn retreat_watch(&self) -> f32 {
+        self.clearance() + 3.0 * self.limits.reach(self.step)
+    }
+
+    /// The tracked drones of `draft` in a grid of [`Spicomp::retreat_watch`] cells.
+    pub(super) fn tracked_grid(&self, draft: &Draft) -> SpatialHash {
+        let mut grid = SpatialHash::new(self.retreat_watch());
+        for u in draft.tracked.ones() {
+            grid.insert(draft.plan.positions[u], u as u32);
+        }
+        grid
     }
 
     /// The forward search's own placement of hidden drones (the backward search off): for
@@ -308,10 +323,12 @@ impl Spicomp {
 }
 
 /// Which of `candidates` stand within `watch` of a drone in `tracked` (`positions` indexed by
-/// drone, `swarm_grid` holding every drone where `positions` has it).
+/// drone, `swarm_grid` holding every drone where `positions` has it, `tracked_grid` every
+/// drone of `tracked`, and maybe more, where `positions` has it).
 struct NearTracked<'a> {
     positions: &'a [Vec3],
     swarm_grid: &'a SpatialHash,
+    tracked_grid: &'a SpatialHash,
     tracked: &'a BitSet,
     candidates: &'a [usize],
     watch: f32,
@@ -350,20 +367,16 @@ impl NearTracked<'_> {
         near
     }
 
-    /// By a query around each candidate of a grid of the tracked drones alone, in cells of
-    /// `watch` (the swarm's grid has cells a few times smaller: asked of it, this was half of
-    /// `run gun --drones 250 --buffer 20`'s replan time).
+    /// By a query around each candidate of the grid of the tracked drones alone (asked of the
+    /// whole swarm's grid, this was half of `run gun --drones 250 --buffer 20`'s replan time;
+    /// built for each query, a tenth of `retreat_idle`'s at 16,000 drones).
     fn asking_the_candidates(&self) -> BitSet {
         let positions = self.positions;
-        let mut tracked_grid = SpatialHash::new(self.watch);
-        for u in self.tracked.ones() {
-            tracked_grid.insert(positions[u], u as u32);
-        }
         let mut near = BitSet::new(positions.len());
         for &i in self.candidates {
             let from = positions[i];
-            let close = tracked_grid.any_near(from, self.watch, |u| {
-                positions[u as usize].distance(from) < self.watch
+            let close = self.tracked_grid.any_near(from, self.watch, |u| {
+                self.tracked.get(u as usize) && positions[u as usize].distance(from) < self.watch
             });
             near.set(i, close);
         }
@@ -403,9 +416,16 @@ mod tests {
                     _ => {}
                 }
             }
+            // Every drone, tracked or not: the grid may hold more than the tracked ones (a
+            // trial's untracked drones), and the answer must not change.
+            let mut tracked_grid = SpatialHash::new(watch);
+            for (i, &p) in positions.iter().enumerate() {
+                tracked_grid.insert(p, i as u32);
+            }
             let query = NearTracked {
                 positions: &positions,
                 swarm_grid: &swarm_grid,
+                tracked_grid: &tracked_grid,
                 tracked: &tracked,
                 candidates: &candidates,
                 watch,

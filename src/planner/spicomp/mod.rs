@@ -210,6 +210,10 @@ struct Draft {
     /// Where the frames just below this one need fresh drones (pixels no drone carries in):
     /// an idle drone waiting there, pre-positioned, stays.
     upcoming: Arc<Upcoming>,
+    /// The tracked drones where the opening put them, in cells of the watch radius of
+    /// [`Spicomp::retreat_idle`]: built once a frame and shared by its trials. A trial may
+    /// only untrack a drone, so a query of it checks [`Draft::tracked`] too.
+    tracked_grid: Arc<SpatialHash>,
     /// What the last conflict sweep of this draft saw, so the next checks only what changed.
     sweep: SweepMemo,
 }

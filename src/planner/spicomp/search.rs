@@ -352,9 +352,11 @@ impl Spicomp {
             loose: BitSet::new(self.drones),
             conveyed: BitSet::new(self.drones),
             upcoming: Arc::clone(&setup.upcoming),
+            tracked_grid: Arc::new(SpatialHash::new(1.0)),
             sweep: SweepMemo::default(),
         };
         self.place_tracked(tree, frame, parent, &mut draft)?;
+        draft.tracked_grid = Arc::new(self.tracked_grid(&draft));
         self.back_out_lost(&parent_plan.positions, &mut draft);
         self.continue_relocations(tree, parent, &mut draft);
         self.retreat_idle(parent, &mut draft, true);

@@ -301,6 +301,7 @@ mod tests {
                 grid: SpatialHash::new(1.0),
                 positions: Vec::new(),
             }),
+            tracked_grid: Arc::new(SpatialHash::new(1.0)),
             sweep: SweepMemo::default(),
         }
     }
