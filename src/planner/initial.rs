@@ -52,10 +52,10 @@ const HIDDEN_SHARES: [Near; 6] = [
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
 /// placed at random in `parking`, at least `spacing` (itself at least the safe distance) from
 /// every other drone: one in six anywhere, one in six near a pixel of the root, four in six
-/// near a point of `demand` (see [`HIDDEN_SHARES`]) — where pixels will appear that no drone
-/// carries in (a game's bullets, sparks, new sprites), one point per appearance, so busier
-/// places get more drones (see [`ParkingVolume::cluster`]; with no demand, near the root
-/// instead). Errors if there are fewer drones than pixels or the volume is too full.
+/// near a point of `demand` (the shares are `HIDDEN_SHARES`) — where pixels will appear that
+/// no drone carries in (a game's bullets, sparks, new sprites), one point per appearance, so
+/// busier places get more drones (see [`ParkingVolume::cluster`]; with no demand, near the
+/// root instead). Errors if there are fewer drones than pixels or the volume is too full.
 pub fn initial_formation(
     root: &Frame,
     demand: &[Vec3],
