@@ -246,20 +246,92 @@ impl DemandMap {
     }
 }
 
-/// The `bins` and those within `radius` bins of each (the eight around each at 1).
-fn neighbourhood(bins: impl Iterator<Item = (i32, i32)>, radius: i32) -> FxHashSet<(i32, i32)> {
-    // Each bin once: a sprite's pixels share a few bins, so the neighbours are added per
-    // bin, not nine times per pixel.
-    let bins: FxHashSet<(i32, i32)> = bins.collect();
-    let mut near = FxHashSet::default();
-    for &(x, y) in &bins {
-        for dx in -radius..=radius {
-            for dy in -radius..=radius {
-                near.insert((x + dx, y + dy));
-            }
+/// A set of bins: some bins and those within a radius of each (the eight around each at 1),
+/// held densely over their bounding box. Built in every call from thousands of demand bins,
+/// a hash set of every bin's 49 neighbours was a seventh of a frame transformation's time at
+/// 16,000 drones (`cargo bench --bench planner`).
+#[derive(Default)]
+struct BinMask {
+    /// The bin at the box's lowest corner.
+    low: (i32, i32),
+    width: usize,
+    height: usize,
+    /// Row by row from `low`.
+    cells: Vec<bool>,
+}
+
+impl BinMask {
+    /// The `bins` and those within `radius` bins of each.
+    fn around(bins: impl Iterator<Item = (i32, i32)>, radius: i32) -> BinMask {
+        let bins: Vec<(i32, i32)> = bins.collect();
+        let (Some(x0), Some(x1), Some(y0), Some(y1)) = (
+            bins.iter().map(|b| b.0).min(),
+            bins.iter().map(|b| b.0).max(),
+            bins.iter().map(|b| b.1).min(),
+            bins.iter().map(|b| b.1).max(),
+        ) else {
+            return BinMask::default();
+        };
+        let low = (x0 - radius, y0 - radius);
+        let width = (x1 - x0 + 2 * radius + 1) as usize;
+        let height = (y1 - y0 + 2 * radius + 1) as usize;
+        let mut cells = vec![false; width * height];
+        for &(x, y) in &bins {
+            cells[(y - low.1) as usize * width + (x - low.0) as usize] = true;
+        }
+        // The square around each bin, as a row's span and then a column's.
+        let radius = radius as usize;
+        for row in 0..height {
+            spread_along(&mut cells, row * width, 1, width, radius);
+        }
+        for column in 0..width {
+            spread_along(&mut cells, column, width, height, radius);
+        }
+        BinMask {
+            low,
+            width,
+            height,
+            cells,
         }
     }
-    near
+
+    fn contains(&self, (x, y): (i32, i32)) -> bool {
+        let (dx, dy) = (x - self.low.0, y - self.low.1);
+        dx >= 0
+            && dy >= 0
+            && (dx as usize) < self.width
+            && (dy as usize) < self.height
+            && self.cells[dy as usize * self.width + dx as usize]
+    }
+}
+
+/// Marks every cell of a line within `radius` of a marked one: the `len` cells of `cells`
+/// from `start`, `stride` apart. The distance to the nearest marked cell on the left, then on
+/// the right.
+fn spread_along(cells: &mut [bool], start: usize, stride: usize, len: usize, radius: usize) {
+    let at = |k: usize| start + k * stride;
+    let mut near = vec![false; len];
+    let mut since = usize::MAX;
+    for (k, n) in near.iter_mut().enumerate() {
+        since = if cells[at(k)] {
+            0
+        } else {
+            since.saturating_add(1)
+        };
+        *n = since <= radius;
+    }
+    since = usize::MAX;
+    for k in (0..len).rev() {
+        since = if cells[at(k)] {
+            0
+        } else {
+            since.saturating_add(1)
+        };
+        near[k] |= since <= radius;
+    }
+    for (k, n) in near.into_iter().enumerate() {
+        cells[at(k)] = n;
+    }
 }
 
 fn bin_of((u, v): (f32, f32)) -> (i32, i32) {
@@ -409,7 +481,7 @@ impl Spicomp {
                 .map(|bin| (bin, wanted(bin) - parked.get(&bin).copied().unwrap_or(0.0)))
                 .collect(),
         );
-        let near_hops = neighbourhood(
+        let near_hops = BinMask::around(
             self.upcoming_hop_positions(tree, root)
                 .into_iter()
                 .map(bin_at),
@@ -425,14 +497,14 @@ impl Spicomp {
         };
         // Where demand is foreseen matters only where that floor holds at all.
         let foreseen = if keep_away > 0.0 {
-            neighbourhood(self.demand.bins(), FORESEEN_WITHIN)
+            BinMask::around(self.demand.bins(), FORESEEN_WITHIN)
         } else {
-            FxHashSet::default()
+            BinMask::default()
         };
         let keep = |bin: (i32, i32)| {
-            if near_hops.contains(&bin) {
+            if near_hops.contains(bin) {
                 KEEP_NEAR_HOPS
-            } else if (bin.0 + bin.1).rem_euclid(2) == 0 || foreseen.contains(&bin) {
+            } else if (bin.0 + bin.1).rem_euclid(2) == 0 || foreseen.contains(bin) {
                 keep_away
             } else {
                 0.0
@@ -768,6 +840,36 @@ mod tests {
             }
         }
         assert_eq!(ShortBins::default().nearest((0.0, 0.0)), None);
+    }
+
+    /// The mask holds exactly the bins within the radius (the square around each) of the
+    /// bins given, for scattered and clustered bins and radii 0 to 3, and nothing when given
+    /// none.
+    #[test]
+    fn a_bin_mask_holds_the_squares_around_its_bins() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for case in 0..100 {
+            let spread = if case % 2 == 0 { 5 } else { 30 };
+            let bins: Vec<(i32, i32)> = (0..rng.random_range(1..40))
+                .map(|_| {
+                    (
+                        rng.random_range(-spread..spread),
+                        rng.random_range(-spread..spread),
+                    )
+                })
+                .collect();
+            let radius = case % 4;
+            let mask = BinMask::around(bins.iter().copied(), radius);
+            for x in -spread - 5..spread + 5 {
+                for y in -spread - 5..spread + 5 {
+                    let near = bins
+                        .iter()
+                        .any(|b| (b.0 - x).abs() <= radius && (b.1 - y).abs() <= radius);
+                    assert_eq!(mask.contains((x, y)), near, "case {case} at {x}, {y}");
+                }
+            }
+        }
+        assert!(!BinMask::around(std::iter::empty(), 2).contains((0, 0)));
     }
 
     /// A bin short of two drones takes two and then leaves the set, so the third drone asking
