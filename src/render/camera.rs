@@ -15,7 +15,7 @@ pub struct Camera {
     pub eye: Vec3,
     /// The point looked at, metres.
     pub target: Vec3,
-    /// Vertical field of view in degrees at [`REFERENCE_ASPECT`].
+    /// Vertical field of view in degrees at the reference aspect ratio (`REFERENCE_ASPECT`).
     pub fov_y_deg: f32,
 }
 

@@ -1,4 +1,4 @@
-//! The renderer: draws a flown [`Show`](crate::model::Show) (or any list of drone positions and
+//! The renderer: draws a flown [`crate::model::Show`] (or any list of drone positions and
 //! colours) as a night-time drone show with wgpu, in a window, offscreen into an image, or into a
 //! video. It owns the look (HDR LED sprites, bloom at reduced resolution, ACES tone mapping, a
 //! procedural night sky, ground and horizon, optional light trails, a bitmap-font stats
