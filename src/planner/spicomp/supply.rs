@@ -752,8 +752,17 @@ impl Spicomp {
         } else {
             at + across.clamp_length_max(reach)
         };
-        // Where the straight move is taken, a little to either side.
+        // Where the straight move is taken, a little to either side; in the lane, then around
+        // what stands in the way, and last straight down into the parking plane where it is.
         let sidestep = 0.5 * reach;
+        let in_lane = depth >= lane - 0.05;
+        let down = at - normal * (depth - parking).min(reach);
+        let around = in_lane
+            .then(|| detours(at, to, (a, b), reach))
+            .flatten()
+            .into_iter()
+            .flatten()
+            .chain((in_lane && to != down).then_some(down));
         [
             to,
             to + b * sidestep,
@@ -762,6 +771,7 @@ impl Spicomp {
             to - a * sidestep,
         ]
         .into_iter()
+        .chain(around)
         .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
         .find(|&p| {
             let mv = DelayedMove {
@@ -778,6 +788,33 @@ impl Spicomp {
             Some(ConveyorStep::Move(to))
         })
     }
+}
+
+/// Full-reach moves from `at` in the lane's plane (spanned by `axes`) turned 45° and 90° either
+/// way from the move to `to`, the smaller turns first; `None` when that move has no sideways
+/// part. A drone in the lane whose way is taken goes around what stands there: two drones
+/// bound for one bin met head-on in the lane, each in the other's way and its small sidesteps
+/// too, and waited there for good (at 16,000 drones about 190 a frame, asked again in every
+/// pass of every trial).
+fn detours(at: Vec3, to: Vec3, (a, b): (Vec3, Vec3), reach: f32) -> Option<[Vec3; 4]> {
+    let way = to - at;
+    let (u, v) = (way.dot(a), way.dot(b));
+    let length = u.hypot(v);
+    if length < 1e-4 {
+        return None;
+    }
+    let (u, v) = (u / length, v / length);
+    let turned = |angle: f32| {
+        let (sin, cos) = angle.sin_cos();
+        at + (a * (u * cos - v * sin) + b * (u * sin + v * cos)) * reach
+    };
+    let quarter = std::f32::consts::FRAC_PI_4;
+    Some([
+        turned(quarter),
+        turned(-quarter),
+        turned(2.0 * quarter),
+        turned(-2.0 * quarter),
+    ])
 }
 
 /// The conveyor's geometry, the same for every drone of a call: the display's normal and
@@ -889,6 +926,102 @@ mod tests {
             bins.nearest(near_first),
             None,
             "(9, 9) never wanted a whole drone"
+        );
+    }
+
+    /// The detours turn the way 45° and 90° to either side at full reach, in the lane's plane,
+    /// and there are none for a move along the normal.
+    #[test]
+    fn detours_turn_the_way_aside_at_full_reach() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (a, b) = Vec3::Y.any_orthonormal_pair();
+        for _ in 0..100 {
+            let at = Vec3::new(
+                rng.random_range(-50.0..50.0),
+                4.65,
+                rng.random_range(0.0..80.0),
+            );
+            let way = a * rng.random_range(-1.0..1.0) + b * rng.random_range(-1.0..1.0);
+            let reach = rng.random_range(0.2..1.0);
+            let turns = detours(at, at + way, (a, b), reach).expect("a sideways move");
+            let angles: Vec<f32> = turns
+                .iter()
+                .map(|&p| {
+                    assert!((p.distance(at) - reach).abs() < 1e-4);
+                    assert!((p.y - at.y).abs() < 1e-5, "in the lane's plane");
+                    let d = (p - at).normalize();
+                    let w = way.normalize();
+                    d.dot(w).clamp(-1.0, 1.0).acos().to_degrees() * w.cross(d).y.signum()
+                })
+                .collect();
+            for (got, want) in angles.iter().zip([45.0, -45.0, 90.0, -90.0]) {
+                assert!((got.abs() - f32::abs(want)).abs() < 0.05, "{angles:?}");
+            }
+            assert!(
+                angles[0] * angles[1] < 0.0 && angles[2] * angles[3] < 0.0,
+                "both ways"
+            );
+        }
+        assert!(detours(Vec3::ZERO, Vec3::Y * 0.5, (a, b), 0.8).is_none());
+    }
+
+    /// Two drones meeting head-on in the lane, each bound for a bin behind the other, pass
+    /// each other: with only the small sidesteps each stood in the other's way for good.
+    #[test]
+    fn drones_meeting_head_on_in_the_lane_pass_each_other() {
+        use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
+        use crate::planner::TransitPlane;
+        let pixel = Pixel::new(Vec3::new(0.0, 0.0, 10.0), Rgb::new(255, 255, 255));
+        let frame = Frame::new(vec![pixel], 1.5).unwrap();
+        let mut tree = FrameTree::new(frame.clone(), 0, 0.1);
+        let mut leaf = tree.root();
+        for _ in 0..30 {
+            let still = vec![TrackedPixel { start: 0, end: 0 }];
+            leaf = tree.add_child(leaf, frame.clone(), still).unwrap();
+        }
+        let (parking, lane) = (3.1, 3.1 + 1.55);
+        let (east, west) = (Vec3::new(40.0, 0.0, 30.0), Vec3::new(-40.0, 0.0, 30.0));
+        let mut positions = vec![pixel.position];
+        // Two in the lane 1.7 m apart, facing; two parked at each end.
+        positions.push(Vec3::new(0.0, lane, 30.0));
+        positions.push(Vec3::new(1.7, lane, 30.0));
+        for end in [east, west] {
+            for dx in [-0.8, 0.8] {
+                positions.push(Vec3::new(end.x + dx, parking, end.z));
+            }
+        }
+        let mut root = FramePlan::holding(positions, 1);
+        root.assign(0, 0);
+        let params = PlannerParams {
+            transit: Some(TransitPlane {
+                normal: Vec3::Y,
+                offset: 1.55,
+                lanes: 1,
+                lane_spacing: 3.1,
+                parking,
+            }),
+            ..PlannerParams::default()
+        };
+        let mut planner = Spicomp::new(&tree, root, Limits::default(), params);
+        let points: Vec<Vec3> = [east, west].iter().flat_map(|&p| [p; 5]).collect();
+        planner.set_demand(&points, 1.0);
+        let (a, b) = planner.lateral_axes();
+        let bin_at = |p: Vec3| bin_of((p.dot(a), p.dot(b)));
+        planner.conveyor.goals.insert(1, bin_at(east));
+        planner.conveyor.goals.insert(2, bin_at(west));
+        planner.plan(&tree).expect("planned");
+        let mut frame = tree.root();
+        while let Some(next) = tree.live_children(frame).next() {
+            let at = &planner.frame_plan(next).unwrap().positions;
+            assert!(at[1].distance(at[2]) >= 1.5, "{:?} and {:?}", at[1], at[2]);
+            frame = next;
+        }
+        let at = &planner.frame_plan(frame).unwrap().positions;
+        assert!(
+            at[1].x > at[2].x + 1.5,
+            "the eastbound drone at {:?}, the westbound at {:?}",
+            at[1],
+            at[2]
         );
     }
 }
