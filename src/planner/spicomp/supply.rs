@@ -730,12 +730,17 @@ impl Spicomp {
         });
         let arrived =
             goal.is_none_or(|&goal| goal == bin_of((u, v))) || across.length() < BIN / 2.0;
+        let in_lane = depth >= lane - 0.05;
+        let (up, down) = (
+            at + normal * (lane - depth).min(reach),
+            at - normal * (depth - parking).min(reach),
+        );
         let to = if parked {
             if arrived {
                 return None;
             }
-            at + normal * (lane - depth).min(reach)
-        } else if arrived && depth >= lane - 0.05 {
+            up
+        } else if arrived && in_lane {
             // In the lane over its bin: over a free place in the parking plane first, then
             // down, so it never waits halfway down in the way of the lane.
             let bin = goal.copied().unwrap_or_else(|| bin_of((u, v)));
@@ -743,20 +748,18 @@ impl Spicomp {
                 Some((lu, lv)) if (lu - u).hypot(lv - v) > 0.05 => {
                     at + (a * (lu - u) + b * (lv - v)).clamp_length_max(reach)
                 }
-                _ => at - normal * (depth - parking).min(reach),
+                _ => down,
             }
         } else if arrived {
-            at - normal * (depth - parking).min(reach)
-        } else if depth < lane - 0.05 {
-            at + normal * (lane - depth).min(reach)
+            down
+        } else if !in_lane {
+            up
         } else {
             at + across.clamp_length_max(reach)
         };
         // Where the straight move is taken, a little to either side; in the lane, then around
         // what stands in the way, and last straight down into the parking plane where it is.
         let sidestep = 0.5 * reach;
-        let in_lane = depth >= lane - 0.05;
-        let down = at - normal * (depth - parking).min(reach);
         let around = in_lane
             .then(|| detours(at, to, (a, b), reach))
             .flatten()
