@@ -135,6 +135,11 @@ impl SpatialHash {
         self.for_each_in_box(p, p, r, f);
     }
 
+    /// The ids in `cell`, in the order queries visit them.
+    pub fn ids_in(&self, cell: Cell) -> &[u32] {
+        self.cells.get(&cell).map_or(&[], |ids| ids.as_slice())
+    }
+
     /// Number of ids stored.
     pub fn len(&self) -> usize {
         self.cells.values().map(|ids| ids.len()).sum()

@@ -358,23 +358,171 @@ impl Spicomp {
         mv: &DelayedMove,
     ) -> Option<u32> {
         self.queries.set(self.queries.get() + 1);
-        let step = self.step as f32;
-        let clearance = self.clearance();
-        let mut hit = None;
-        grid.for_each_near(mv.to, self.query_radius(), |u| {
-            if u == v || hit.is_some() {
-                return;
-            }
-            let mu = DelayedMove {
-                from: parent_positions[u as usize],
-                to: plan.positions[u as usize],
-                delay: plan.depart[u as usize],
-            };
-            if !surely_clear(mv, &mu, clearance) && min_distance_delayed(mv, &mu, step) < clearance
-            {
-                hit = Some(u);
+        self.step_world(parent_positions, plan, grid)
+            .first_conflict(v, mv)
+    }
+
+    /// The neighbourhood drone `v` checks its candidate moves against, when every one of them
+    /// starts at `from` and ends within `spread` of it: one broad-phase query for them all, not
+    /// one each (the retreat tries up to 25 places, the conveyor 10, a dodge 20 a delay). The
+    /// candidates get the answer [`Spicomp::first_conflict`] gives, drone for drone.
+    pub(super) fn probe<'a>(
+        &self,
+        parent_positions: &'a [Vec3],
+        plan: &'a FramePlan,
+        grid: &'a SpatialHash,
+        v: u32,
+        from: Vec3,
+        spread: f32,
+    ) -> Probe<'a> {
+        self.queries.set(self.queries.get() + PROBE_QUERIES);
+        let world = self.step_world(parent_positions, plan, grid);
+        let mut near = Vec::new();
+        // The box of every candidate's own query, so the drones come in the order each of
+        // those queries visits them; kept only if their move passes within reach of one.
+        grid.for_each_near(from, world.radius + spread, |u| {
+            let mu = world.move_of(u);
+            if u != v && segment_point_distance(mu.from, mu.to, from) < world.clearance + spread {
+                near.push((u, mu));
             }
         });
+        Probe {
+            near,
+            world,
+            v,
+            from,
+            spread,
+        }
+    }
+
+    /// The first of `candidates` (places drone `v` may move to from `from` after `delay`, none
+    /// farther than `spread`) that `allowed` lets through and whose move conflicts with no one.
+    /// The first is asked alone (it is mostly free); the rest share one probe.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn first_clear_move(
+        &self,
+        parent_positions: &[Vec3],
+        plan: &FramePlan,
+        grid: &SpatialHash,
+        (v, from, delay): (u32, Vec3, f32),
+        spread: f32,
+        candidates: impl IntoIterator<Item = Vec3>,
+        allowed: impl Fn(Vec3) -> bool,
+    ) -> Option<Vec3> {
+        let mv = |to| DelayedMove { from, to, delay };
+        let mut candidates = candidates.into_iter().filter(|&to| allowed(to));
+        let first = candidates.next()?;
+        if self
+            .first_conflict(parent_positions, plan, grid, v, &mv(first))
+            .is_none()
+        {
+            return Some(first);
+        }
+        let mut probe = None;
+        candidates.find(|&to| {
+            probe
+                .get_or_insert_with(|| self.probe(parent_positions, plan, grid, v, from, spread))
+                .first_conflict(&mv(to))
+                .is_none()
+        })
+    }
+
+    fn step_world<'a>(
+        &self,
+        parent_positions: &'a [Vec3],
+        plan: &'a FramePlan,
+        grid: &'a SpatialHash,
+    ) -> StepWorld<'a> {
+        StepWorld {
+            parent_positions,
+            plan,
+            grid,
+            radius: self.query_radius(),
+            clearance: self.clearance(),
+            step: self.step as f32,
+        }
+    }
+}
+
+/// What a probe charges the work budget: its one broad-phase query covers the boxes of about
+/// 27 cells, against 8 of a single conflict query, and passes the drones it keeps to each
+/// candidate.
+const PROBE_QUERIES: u64 = 2;
+
+/// A drafted step as conflict queries read it: where each drone starts and ends, and the
+/// broad phase over the ends.
+struct StepWorld<'a> {
+    parent_positions: &'a [Vec3],
+    plan: &'a FramePlan,
+    grid: &'a SpatialHash,
+    radius: f32,
+    clearance: f32,
+    step: f32,
+}
+
+impl StepWorld<'_> {
+    fn move_of(&self, u: u32) -> DelayedMove {
+        let u = u as usize;
+        DelayedMove {
+            from: self.parent_positions[u],
+            to: self.plan.positions[u],
+            delay: self.plan.depart[u],
+        }
+    }
+
+    /// The first drone, in the broad phase's order, whose move conflicts with drone `v`'s `mv`.
+    fn first_conflict(&self, v: u32, mv: &DelayedMove) -> Option<u32> {
+        let mut hit = None;
+        self.grid.any_near(mv.to, self.radius, |u| {
+            let conflict = u != v && conflicts(mv, &self.move_of(u), self.clearance, self.step);
+            if conflict {
+                hit = Some(u);
+            }
+            conflict
+        });
+        hit
+    }
+}
+
+/// Whether two moves come closer than the clearance during the step.
+fn conflicts(a: &DelayedMove, b: &DelayedMove, clearance: f32, step: f32) -> bool {
+    !surely_clear(a, b, clearance) && min_distance_delayed(a, b, step) < clearance
+}
+
+fn segment_point_distance(a: Vec3, b: Vec3, p: Vec3) -> f32 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + ab * t)
+}
+
+/// The moves near one drone that its candidate moves may conflict with ([`Spicomp::probe`]).
+pub(super) struct Probe<'a> {
+    near: Vec<(u32, DelayedMove)>,
+    world: StepWorld<'a>,
+    v: u32,
+    from: Vec3,
+    spread: f32,
+}
+
+impl Probe<'_> {
+    /// The first drone (in the order of a single conflict query) whose move conflicts with
+    /// `mv`, which must start where the probe was taken and end within its spread.
+    pub(super) fn first_conflict(&self, mv: &DelayedMove) -> Option<u32> {
+        debug_assert!(mv.from == self.from && mv.to.distance(self.from) <= self.spread);
+        let hit = self
+            .near
+            .iter()
+            .find(|(_, mu)| conflicts(mv, mu, self.world.clearance, self.world.step))
+            .map(|&(u, _)| u);
+        debug_assert_eq!(
+            hit,
+            self.world.first_conflict(self.v, mv),
+            "a probe differs from its conflict query"
+        );
         hit
     }
 }

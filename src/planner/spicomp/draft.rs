@@ -55,7 +55,6 @@ impl Draft {
         if now != to {
             self.grid.remove(now, i as u32);
             self.grid.insert(to, i as u32);
-            self.sweep.note_move(now, to);
         }
         self.plan.positions[i] = to;
         self.plan.depart[i] = if to == parent_positions[i] {

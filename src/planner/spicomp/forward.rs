@@ -151,23 +151,15 @@ impl Spicomp {
                     targets.push(from + normal * back + dir * sideways);
                 }
             }
-            let chosen = targets.into_iter().find(|&to| {
-                let mv = DelayedMove {
-                    from,
-                    to,
-                    delay: hold as f32,
-                };
-                !draft.blocks_open_pixel(to, clearance)
-                    && self
-                        .first_conflict(
-                            &parent_plan.positions,
-                            &draft.plan,
-                            &draft.grid,
-                            i as u32,
-                            &mv,
-                        )
-                        .is_none()
-            });
+            let chosen = self.first_clear_move(
+                &parent_plan.positions,
+                &draft.plan,
+                &draft.grid,
+                (i as u32, from, hold as f32),
+                reach + SPREAD_SLACK,
+                targets,
+                |to| !draft.blocks_open_pixel(to, clearance),
+            );
             if let Some(to) = chosen {
                 draft.move_to(i, to, hold as f32, &parent_plan.positions);
                 draft.own.set(i, true);

@@ -133,6 +133,9 @@ const LOOKAHEAD_TICKS: u64 = 8;
 /// a trial's fixed cost is about 0.25 µs per drone (1,000 drones: 0.25 ms; 16,000: 4 ms) and a
 /// query about 1 µs.
 const TRIAL_QUERIES_PER_DRONE: usize = 4;
+/// What a conflict probe's spread allows beyond the reach its candidates keep within (their
+/// rounding).
+const SPREAD_SLACK: f32 = 1e-3;
 
 /// Most planned subtrees one call may send back for planning again.
 const MAX_REPLANS_PER_CALL: u32 = 512;
@@ -265,6 +268,8 @@ pub struct Spicomp {
     /// wave's frames below it were planned 3 ticks before they were due, 16 pixels short where
     /// 12 ticks would have served them.
     failed_before: FxHashSet<FrameId>,
+    /// The last opening's conflict sweep, the next opening's starting point.
+    opening_sweep: sweep::OpeningSweep,
 }
 
 /// A planned relocation of one hidden drone: timed waypoints, straight lines between them.
@@ -373,6 +378,7 @@ impl Spicomp {
             conveyor: supply::Conveyor::default(),
             shortfalls: 0,
             failed_before: FxHashSet::default(),
+            opening_sweep: Default::default(),
             params,
         };
         let root = tree.root();

@@ -200,7 +200,8 @@ impl Spicomp {
         }
         let path = tree.path_from_root(parent);
         let pixel_grid = Arc::new({
-            let mut g = SpatialHash::new(self.clearance());
+            // Cells twice the clearance, the radius most pixel queries ask: 8 cells a query.
+            let mut g = SpatialHash::new(2.0 * self.clearance());
             for (i, p) in node.frame.pixels().iter().enumerate() {
                 g.insert(p.position, i as u32);
             }
@@ -361,7 +362,9 @@ impl Spicomp {
         self.continue_relocations(tree, parent, &mut draft);
         self.retreat_idle(parent, &mut draft, true);
         // Swept once here, so each trial's own sweeps check only what it changed.
+        self.opening_sweep.seed(&mut draft);
         self.draft_conflicts(parent_plan, &mut draft);
+        self.opening_sweep.keep(&draft);
         Ok(draft)
     }
 

@@ -394,4 +394,151 @@ mod tests {
         fresh.sweep = SweepMemo::default();
         assert_eq!(pairs(planner.draft_conflicts(&parent, &mut fresh)), found);
     }
+
+    /// A still swarm of `count` drones scattered at least 1.6 m apart over a `side` × `side`
+    /// m patch of the display and 6 m behind it (so across the broad phase's cells), one lit.
+    fn scattered_swarm(rng: &mut ChaCha8Rng, count: usize, side: f32) -> (FrameTree, Spicomp) {
+        let mut positions: Vec<Vec3> = Vec::new();
+        while positions.len() < count {
+            let p = Vec3::new(
+                rng.random_range(-side / 2.0..side / 2.0),
+                rng.random_range(0.0..6.0),
+                rng.random_range(8.0..8.0 + side),
+            );
+            if positions.iter().all(|q| q.distance(p) >= 1.6) {
+                positions.push(p);
+            }
+        }
+        let frame = Frame::new(vec![Pixel::new(positions[0], Rgb::WHITE)], 1.5).unwrap();
+        let tree = FrameTree::new(frame, 0, 0.1);
+        let mut root_plan = FramePlan::holding(positions, 1);
+        root_plan.assign(0, 0);
+        let planner = Spicomp::new(
+            &tree,
+            root_plan,
+            Limits::default(),
+            PlannerParams::default(),
+        );
+        (tree, planner)
+    }
+
+    /// Moves a random `share` of the drones that `among` picks 0.8 m in a random direction.
+    fn scatter_moves(
+        rng: &mut ChaCha8Rng,
+        draft: &mut Draft,
+        from: &[Vec3],
+        share: f64,
+        among: impl Fn(Vec3) -> bool,
+    ) {
+        for i in 0..from.len() {
+            if among(from[i]) && rng.random_bool(share) {
+                let way = Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                let to = from[i] + way.clamp_length_max(1.0) * 0.8;
+                draft.move_to(i, to, rng.random_range(0.0..0.05), from);
+            }
+        }
+    }
+
+    #[test]
+    fn an_opening_swept_from_another_frames_sweep_finds_what_a_full_sweep_finds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (tree, planner) = scattered_swarm(&mut rng, 1500, 100.0);
+        let parent = planner.plan.get(tree.root()).unwrap().clone();
+        let mut compared = 0;
+        for round in 0..40 {
+            // The other frame's opening, then this one's: some moves alike, some not.
+            let mut other = draft_after(&planner, tree.root());
+            scatter_moves(&mut rng, &mut other, &parent.positions, 0.4, |_| true);
+            planner.draft_conflicts(&parent, &mut other);
+            planner.opening_sweep.keep(&other);
+            // This one makes the same moves in another order (so its broad phase orders the
+            // drones of a cell otherwise), and differs in the half x < 0 only: the movers on
+            // the far side of the cells along x = 0 must be checked again from the changes.
+            let mut this = draft_after(&planner, tree.root());
+            for i in (0..parent.positions.len()).rev() {
+                let (to, delay) = (other.plan.positions[i], other.plan.depart[i]);
+                this.move_to(i, to, delay, &parent.positions);
+            }
+            let west = |p: Vec3| p.x < 0.0;
+            for i in 0..parent.positions.len() {
+                if west(parent.positions[i]) && rng.random_bool(0.15) {
+                    let back = parent.positions[i];
+                    this.move_to(i, back, 0.0, &parent.positions);
+                }
+            }
+            scatter_moves(&mut rng, &mut this, &parent.positions, 0.1, west);
+            planner.opening_sweep.seed(&mut this);
+            let seeded = planner.draft_conflicts(&parent, &mut this);
+            let mut fresh = this.clone();
+            fresh.sweep = SweepMemo::default();
+            let full = planner.draft_conflicts(&parent, &mut fresh);
+            assert_eq!(seeded.len(), full.len(), "round {round}");
+            for (a, b) in seeded.iter().zip(&full) {
+                assert_eq!((a.0, a.1, a.2.to_bits()), (b.0, b.1, b.2.to_bits()));
+            }
+            compared += full.len();
+        }
+        assert!(
+            compared > 30,
+            "the moves made conflicts to compare: {compared}"
+        );
+    }
+
+    #[test]
+    fn a_probe_answers_each_candidate_as_its_own_conflict_query() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (tree, planner) = scattered_swarm(&mut rng, 160, 24.0);
+        let parent = planner.plan.get(tree.root()).unwrap().clone();
+        let mut draft = draft_after(&planner, tree.root());
+        scatter_moves(&mut rng, &mut draft, &parent.positions, 0.3, |_| true);
+        let reach = 0.8;
+        let (mut clear, mut blocked) = (0, 0);
+        for v in 0..parent.positions.len() {
+            if draft.plan.positions[v] != parent.positions[v] {
+                continue;
+            }
+            let from = parent.positions[v];
+            let probe = planner.probe(
+                &parent.positions,
+                &draft.plan,
+                &draft.grid,
+                v as u32,
+                from,
+                reach,
+            );
+            for _ in 0..10 {
+                let way = Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                let mv = DelayedMove {
+                    from,
+                    to: from + way.clamp_length_max(1.0) * reach,
+                    delay: 0.0,
+                };
+                let alone = planner.first_conflict(
+                    &parent.positions,
+                    &draft.plan,
+                    &draft.grid,
+                    v as u32,
+                    &mv,
+                );
+                assert_eq!(probe.first_conflict(&mv), alone, "drone {v}");
+                if alone.is_some() {
+                    blocked += 1;
+                } else {
+                    clear += 1;
+                }
+            }
+        }
+        assert!(
+            clear > 50 && blocked > 50,
+            "{clear} clear, {blocked} blocked"
+        );
+    }
 }

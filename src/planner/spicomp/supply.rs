@@ -766,7 +766,7 @@ impl Spicomp {
             .into_iter()
             .flatten()
             .chain((in_lane && to != down).then_some(down));
-        [
+        let candidates = [
             to,
             to + b * sidestep,
             to - b * sidestep,
@@ -775,21 +775,17 @@ impl Spicomp {
         ]
         .into_iter()
         .chain(around)
-        .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0)
-        .find(|&p| {
-            let mv = DelayedMove {
-                from: at,
-                to: p,
-                delay: 0.0,
-            };
-            !draft.blocks_open_pixel(p, clearance)
-                && self
-                    .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
-                    .is_none()
-        })
-        .map_or(Some(ConveyorStep::Blocked), |to| {
-            Some(ConveyorStep::Move(to))
-        })
+        .filter(|&p| at.distance(p) <= reach + 1e-4 && p.z >= 1.0);
+        let free = self.first_clear_move(
+            positions,
+            &draft.plan,
+            &draft.grid,
+            (i as u32, at, 0.0),
+            reach + SPREAD_SLACK,
+            candidates,
+            |p| !draft.blocks_open_pixel(p, clearance),
+        );
+        Some(free.map_or(ConveyorStep::Blocked, ConveyorStep::Move))
     }
 }
 

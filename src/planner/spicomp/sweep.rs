@@ -1,8 +1,12 @@
 //! The conflict sweep of a drafted step: every pair closer than the clearance while at least
 //! one of the two moves. A draft is swept again after each repair, and a repair moves a few
 //! drones, so the sweep remembers what it saw ([`SweepMemo`]) and then checks again only the
-//! movers whose neighbourhood changed, keeping the rest of its last answer. The answer is the
-//! one a full sweep gives, pair for pair and in the same order (debug builds check this).
+//! movers whose neighbourhood changed, keeping the rest of its last answer. The frames of one
+//! tick differ in few drones (a player's sprite), so a frame's opening starts from the last
+//! opening's sweep ([`OpeningSweep`]), whichever frame it was. The answer is the one a full
+//! sweep gives, pair for pair and in the same order (debug builds check this): each mover's
+//! pairs in the order of the other drone, so it does not depend on how a broad phase's
+//! cells came to be ordered.
 
 use super::*;
 use crate::motion::Cell;
@@ -24,12 +28,27 @@ pub(super) type Conflict = (u32, u32, f32);
 #[derive(Clone, Default)]
 pub(super) struct SweepMemo {
     last: Option<LastSweep>,
-    /// Where the draft's broad phase changed since the last sweep: both ends of every move.
-    /// A change reorders a cell's drones, and the sweep's order follows the cells'.
-    touched: Vec<Vec3>,
 }
 
-#[derive(Clone)]
+/// The last opening's sweep, which the next opening starts from: at 16,000 drones an opening
+/// has about 5,300 movers, and the next frame of the same tick differs from it in 110–240
+/// drones (`run shapes --drones 16000 --autoplay 7 --seed 7`).
+#[derive(Clone, Default, Debug)]
+pub(super) struct OpeningSweep(std::cell::RefCell<Option<LastSweep>>);
+
+impl OpeningSweep {
+    /// Starts `draft`'s sweeps from the last opening's.
+    pub(super) fn seed(&self, draft: &mut Draft) {
+        draft.sweep.last = self.0.borrow_mut().take();
+    }
+
+    /// Keeps `draft`'s opening sweep for the next opening.
+    pub(super) fn keep(&self, draft: &Draft) {
+        self.0.borrow_mut().clone_from(&draft.sweep.last);
+    }
+}
+
+#[derive(Clone, Debug)]
 struct LastSweep {
     from: Vec<Vec3>,
     to: Vec<Vec3>,
@@ -57,7 +76,7 @@ impl Spicomp {
         };
         let found = match draft.sweep.last.as_ref() {
             Some(last) => sweep
-                .movers_to_check_again(last, &draft.sweep.touched)
+                .movers_to_check_again(last)
                 .map(|again| sweep.run_again(last, &again)),
             None => None,
         };
@@ -96,13 +115,6 @@ impl Spicomp {
 }
 
 impl SweepMemo {
-    /// Notes that a drone moved in the draft's broad phase from `from` to `to`.
-    pub(super) fn note_move(&mut self, from: Vec3, to: Vec3) {
-        if self.last.is_some() {
-            self.touched.extend([from, to]);
-        }
-    }
-
     fn remember(
         &mut self,
         parent_plan: &FramePlan,
@@ -122,7 +134,6 @@ impl SweepMemo {
         copy_into(&mut last.depart, &plan.depart);
         last.tracked.clone_from(tracked);
         copy_into(&mut last.conflicts, conflicts);
-        self.touched.clear();
     }
 }
 
@@ -161,13 +172,15 @@ impl ConflictSweep<'_> {
         }
     }
 
-    /// The conflicts drone `i` reports (if it moves): with every neighbour that holds, and
-    /// with every neighbour after it that moves too (the others report the pair themselves).
+    /// The conflicts drone `i` reports (if it moves), in the order of the other drone: with
+    /// every neighbour that holds, and with every neighbour after it that moves too (the
+    /// others report the pair themselves).
     fn check(&self, i: usize, out: &mut Vec<Conflict>) {
         let (draft, positions) = (self.draft, &self.draft.plan.positions);
         if !self.moves(i) {
             return;
         }
+        let first = out.len();
         let mi = DelayedMove {
             from: self.parent_positions[i],
             to: positions[i],
@@ -198,16 +211,18 @@ impl ConflictSweep<'_> {
                 out.push((i as u32, j as u32, d));
             }
         });
+        out[first..].sort_unstable_by_key(|c| c.1);
     }
 
     /// The drones whose part of the answer may differ from the last sweep's: those whose own
-    /// move, delay or tracking changed, and the movers whose query visits a cell where
-    /// anything changed. `None` when so much changed that a full sweep is the cheaper way.
-    fn movers_to_check_again(&self, last: &LastSweep, touched: &[Vec3]) -> Option<BitSet> {
+    /// move, delay or tracking changed, and the movers whose query visits a cell where one of
+    /// those stood or stands. `None` when so much changed that a full sweep is the cheaper
+    /// way.
+    fn movers_to_check_again(&self, last: &LastSweep) -> Option<BitSet> {
         let draft = self.draft;
         let drones = last.to.len();
         let mut again = BitSet::new(drones);
-        let mut changed_cells: Vec<Cell> = touched.iter().map(|&p| draft.grid.cell_of(p)).collect();
+        let mut changed_cells: Vec<Cell> = Vec::new();
         for i in 0..drones {
             if self.parent_positions[i] != last.from[i]
                 || draft.plan.positions[i] != last.to[i]
@@ -224,28 +239,33 @@ impl ConflictSweep<'_> {
         }
         changed_cells.sort_unstable();
         changed_cells.dedup();
-        // A mover's query visits the cells within its radius; any mover whose query reaches a
-        // changed cell stands within the radius plus two cells of it.
-        let cell = draft.grid.cell_size();
-        let reach = self.radius + 2.0 * cell;
-        for &c in &changed_cells {
-            let centre = Vec3::new(c.0 as f32 + 0.5, c.1 as f32 + 0.5, c.2 as f32 + 0.5) * cell;
-            draft.grid.for_each_near(centre, reach, |i| {
-                let i = i as usize;
-                if !again.get(i)
-                    && self.moves(i)
-                    && draft
-                        .grid
-                        .cells_in_box(
-                            draft.plan.positions[i],
-                            draft.plan.positions[i],
-                            self.radius,
-                        )
-                        .contains(c)
-                {
-                    again.set(i, true);
+        // A mover's query reaches less than a cell from its own (the cells are twice the
+        // query radius), so the movers whose query visits a changed cell stand in it or in
+        // one of the 26 around it.
+        debug_assert!(draft.grid.cell_size() >= self.radius);
+        for &(x, y, z) in &changed_cells {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        for &i in draft.grid.ids_in((x + dx, y + dy, z + dz)) {
+                            let i = i as usize;
+                            if !again.get(i)
+                                && self.moves(i)
+                                && draft
+                                    .grid
+                                    .cells_in_box(
+                                        draft.plan.positions[i],
+                                        draft.plan.positions[i],
+                                        self.radius,
+                                    )
+                                    .contains((x, y, z))
+                            {
+                                again.set(i, true);
+                            }
+                        }
+                    }
                 }
-            });
+            }
         }
         Some(again)
     }
