@@ -222,7 +222,6 @@ impl Spicomp {
                 answers: FxHashMap::default(),
             }),
         };
-        let mut opening = None;
         let mut last_short = Vec::new();
         let mut repeats = 0;
         let mut last_boxed = None;
@@ -248,15 +247,7 @@ impl Spicomp {
                 report.relocations,
                 report.dodges,
             );
-            match self.try_frame(
-                tree,
-                frame,
-                &path,
-                report,
-                accept_short,
-                &trial_setup,
-                &mut opening,
-            ) {
+            match self.try_frame(tree, frame, &path, report, accept_short, &trial_setup) {
                 Ok(draft) => {
                     if draft
                         .plan
@@ -376,24 +367,12 @@ impl Spicomp {
         report: &mut PlanReport,
         accept_short: bool,
         trial: &TrialSetup,
-        opening: &mut Option<Opening>,
     ) -> Result<Draft, TrialFailure> {
         let parent = *path.last().expect("path ends at the parent");
-        let mut draft = match opening {
-            Some(opening) => {
-                self.queries.set(self.queries.get() + opening.queries);
-                opening.draft.clone()
-            }
-            None => {
-                let before = self.queries.get();
-                let draft = self.open_draft(tree, frame, parent, trial)?;
-                *opening = Some(Opening {
-                    draft: draft.clone(),
-                    queries: self.queries.get() - before,
-                });
-                draft
-            }
-        };
+        // Rebuilt for every trial rather than copied from the first: a frame mostly plans at
+        // its first trial, and the copy kept for the others was a twentieth of the planner's
+        // time at 16,000 drones. The rebuild's sweep starts from this very opening's.
+        let mut draft = self.open_draft(tree, frame, parent, trial)?;
         let excused = &trial.excused[..];
         // Pixels a lost drone hovers on cannot be shown by any other drone: they go short (and
         // are reported) instead of the show holding for ever on a frame that never changes.
@@ -658,14 +637,6 @@ pub(super) struct TrialSetup {
 struct Hopeless {
     starts: Option<Vec<(Vec3, f64)>>,
     answers: FxHashMap<usize, bool>,
-}
-
-/// A frame's trials all open the same way ([`Spicomp::open_draft`]): the first builds the
-/// opening, the others start from a copy of it.
-pub(super) struct Opening {
-    draft: Draft,
-    /// The conflict queries the opening made, charged to every trial as if made again.
-    queries: u64,
 }
 
 /// Spreads the excuses of [`Spicomp::carried_short`] over the pictures they touch: an untracked
