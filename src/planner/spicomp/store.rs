@@ -213,7 +213,7 @@ pub(super) fn firm_activity(own: &BitSet, loose: &BitSet, conveyed: &BitSet) -> 
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::super::sweep::Conflict;
     use super::*;
     use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
@@ -278,7 +278,7 @@ mod tests {
     }
 
     /// An empty draft of the frame after `parent`: every drone where it is there.
-    fn draft_after(planner: &Spicomp, parent: FrameId) -> Draft {
+    pub(in crate::planner::spicomp) fn draft_after(planner: &Spicomp, parent: FrameId) -> Draft {
         let plan = planner.plan.get(parent).unwrap();
         let n = plan.drone_count();
         Draft {

@@ -21,6 +21,7 @@
 
 use super::*;
 use crate::motion::floor_to_i32;
+use std::cell::RefCell;
 
 /// Side of a demand bin, metres (about two canvas cells).
 const BIN: f32 = 4.5;
@@ -57,6 +58,11 @@ pub(super) struct Conveyor {
     /// The bin each drone on the move is bound for, by drone. A drone in the lane without
     /// one steps back into the parking plane where it is.
     goals: FxHashMap<u32, (i32, i32)>,
+    /// Each drone's last conveyor move, from where to where, in whichever frame made it.
+    /// The frames of a tick differ in few drones, so the next frame's conveyor asks that
+    /// move first (one query) before it looks for one: at 16,000 drones each frame moved
+    /// about 510 drones at 2.4 queries each, the same moves frame after frame.
+    last_moves: RefCell<FxHashMap<u32, (Vec3, Vec3)>>,
 }
 
 /// Bins short of their share, nearest first to whoever asks, and how many drones each still
@@ -547,7 +553,10 @@ impl Spicomp {
             short.bind(goal);
             goals.insert(i, goal);
         }
-        self.conveyor = Conveyor { goals };
+        self.conveyor = Conveyor {
+            goals,
+            last_moves: RefCell::default(),
+        };
     }
 
     /// Whether a hidden drone at `p` is in the parking plane (not in the lane behind it).
@@ -722,6 +731,13 @@ impl Spicomp {
             reach,
             clearance,
         } = *geometry;
+        let last_move = self.conveyor.last_moves.borrow().get(&(i as u32)).copied();
+        if let Some((from, to)) = last_move
+            && from == at
+            && self.conveyor_move_is_clear(parent_plan, draft, i, to, clearance)
+        {
+            return Some(ConveyorStep::Move(to));
+        }
         let depth = at.dot(normal);
         let (u, v) = (at.dot(a), at.dot(b));
         let across = goal.map_or(Vec3::ZERO, |&goal| {
@@ -785,7 +801,35 @@ impl Spicomp {
             candidates,
             |p| !draft.blocks_open_pixel(p, clearance),
         );
+        if let Some(to) = free {
+            self.conveyor
+                .last_moves
+                .borrow_mut()
+                .insert(i as u32, (at, to));
+        }
         Some(free.map_or(ConveyorStep::Blocked, ConveyorStep::Move))
+    }
+
+    /// Whether drone `i` may make the conveyor move to `to` in `draft`: clear of every other
+    /// motion and of the open pixels.
+    fn conveyor_move_is_clear(
+        &self,
+        parent_plan: &FramePlan,
+        draft: &Draft,
+        i: usize,
+        to: Vec3,
+        clearance: f32,
+    ) -> bool {
+        let positions = &parent_plan.positions;
+        let mv = DelayedMove {
+            from: positions[i],
+            to,
+            delay: 0.0,
+        };
+        !draft.blocks_open_pixel(to, clearance)
+            && self
+                .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
+                .is_none()
     }
 }
 
@@ -1021,6 +1065,60 @@ mod tests {
             "the eastbound drone at {:?}, the westbound at {:?}",
             at[1],
             at[2]
+        );
+    }
+
+    #[test]
+    fn a_conveyor_move_made_in_one_frame_is_not_made_again_where_another_drone_now_stands() {
+        use super::super::store::tests::draft_after;
+        use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
+        use crate::planner::TransitPlane;
+        let pixel = Pixel::new(Vec3::new(0.0, 0.0, 10.0), Rgb::new(255, 255, 255));
+        let frame = Frame::new(vec![pixel], 1.5).unwrap();
+        let mut tree = FrameTree::new(frame.clone(), 0, 0.1);
+        let still = vec![TrackedPixel { start: 0, end: 0 }];
+        tree.add_child(tree.root(), frame, still).unwrap();
+        let (parking, lane) = (3.1, 3.1 + 1.55);
+        let east = Vec3::new(40.0, 0.0, 30.0);
+        // One drone in the lane bound east; one parked far off, to stand in its way.
+        let positions = vec![
+            pixel.position,
+            Vec3::new(0.0, lane, 30.0),
+            Vec3::new(-30.0, parking, 30.0),
+        ];
+        let mut root = FramePlan::holding(positions, 1);
+        root.assign(0, 0);
+        let params = PlannerParams {
+            transit: Some(TransitPlane {
+                normal: Vec3::Y,
+                offset: 1.55,
+                lanes: 1,
+                lane_spacing: 3.1,
+                parking,
+            }),
+            ..PlannerParams::default()
+        };
+        let mut planner = Spicomp::new(&tree, root, Limits::default(), params);
+        let (a, b) = planner.lateral_axes();
+        planner
+            .conveyor
+            .goals
+            .insert(1, bin_of((east.dot(a), east.dot(b))));
+        let from = planner.frame_plan(tree.root()).unwrap().clone();
+        let mut first = draft_after(&planner, tree.root());
+        assert_eq!(planner.convey_idle(tree.root(), &mut first), 1);
+        let made = first.plan.positions[1];
+        assert!(made.x > 0.5, "it set off east: {made:?}");
+        // The next frame: the other drone's move ends where the first frame's move did.
+        let mut next = draft_after(&planner, tree.root());
+        next.move_to(2, made, 0.0, &from.positions);
+        planner.convey_idle(tree.root(), &mut next);
+        let now = next.plan.positions[1];
+        assert_ne!(now, made, "the move of the first frame was made again");
+        let held = now == from.positions[1];
+        assert!(
+            held || now.distance(made) >= 1.5,
+            "{now:?} next to {made:?}"
         );
     }
 }
