@@ -1010,10 +1010,27 @@ mod tests {
 
     /// Two drones meeting head-on in the lane, each bound for a bin behind the other, pass
     /// each other: with only the small sidesteps each stood in the other's way for good.
+    /// A planner of `positions` (drone 0 on the tree's one pixel) with one lane 1.55 m behind
+    /// the parking plane at `parking`.
+    fn lane_planner(tree: &FrameTree, positions: Vec<Vec3>, parking: f32) -> Spicomp {
+        let mut root = FramePlan::holding(positions, 1);
+        root.assign(0, 0);
+        let params = PlannerParams {
+            transit: Some(crate::planner::TransitPlane {
+                normal: Vec3::Y,
+                offset: 1.55,
+                lanes: 1,
+                lane_spacing: 3.1,
+                parking,
+            }),
+            ..PlannerParams::default()
+        };
+        Spicomp::new(tree, root, Limits::default(), params)
+    }
+
     #[test]
     fn drones_meeting_head_on_in_the_lane_pass_each_other() {
         use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
-        use crate::planner::TransitPlane;
         let pixel = Pixel::new(Vec3::new(0.0, 0.0, 10.0), Rgb::new(255, 255, 255));
         let frame = Frame::new(vec![pixel], 1.5).unwrap();
         let mut tree = FrameTree::new(frame.clone(), 0, 0.1);
@@ -1033,19 +1050,7 @@ mod tests {
                 positions.push(Vec3::new(end.x + dx, parking, end.z));
             }
         }
-        let mut root = FramePlan::holding(positions, 1);
-        root.assign(0, 0);
-        let params = PlannerParams {
-            transit: Some(TransitPlane {
-                normal: Vec3::Y,
-                offset: 1.55,
-                lanes: 1,
-                lane_spacing: 3.1,
-                parking,
-            }),
-            ..PlannerParams::default()
-        };
-        let mut planner = Spicomp::new(&tree, root, Limits::default(), params);
+        let mut planner = lane_planner(&tree, positions, parking);
         let points: Vec<Vec3> = [east, west].iter().flat_map(|&p| [p; 5]).collect();
         planner.set_demand(&points, 1.0);
         let (a, b) = planner.lateral_axes();
@@ -1072,7 +1077,6 @@ mod tests {
     fn a_conveyor_move_made_in_one_frame_is_not_made_again_where_another_drone_now_stands() {
         use super::super::store::tests::draft_after;
         use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
-        use crate::planner::TransitPlane;
         let pixel = Pixel::new(Vec3::new(0.0, 0.0, 10.0), Rgb::new(255, 255, 255));
         let frame = Frame::new(vec![pixel], 1.5).unwrap();
         let mut tree = FrameTree::new(frame.clone(), 0, 0.1);
@@ -1086,19 +1090,7 @@ mod tests {
             Vec3::new(0.0, lane, 30.0),
             Vec3::new(-30.0, parking, 30.0),
         ];
-        let mut root = FramePlan::holding(positions, 1);
-        root.assign(0, 0);
-        let params = PlannerParams {
-            transit: Some(TransitPlane {
-                normal: Vec3::Y,
-                offset: 1.55,
-                lanes: 1,
-                lane_spacing: 3.1,
-                parking,
-            }),
-            ..PlannerParams::default()
-        };
-        let mut planner = Spicomp::new(&tree, root, Limits::default(), params);
+        let mut planner = lane_planner(&tree, positions, parking);
         let (a, b) = planner.lateral_axes();
         planner
             .conveyor
