@@ -364,7 +364,7 @@ impl Spicomp {
 
     /// The neighbourhood drone `v` checks its candidate moves against, when every one of them
     /// starts at `from` and ends within `spread` of it: one broad-phase query for them all, not
-    /// one each (the retreat tries up to 25 places, the conveyor 10, a dodge 20 a delay). The
+    /// one each (the retreat tries up to 25 places, the conveyor 10). The
     /// candidates get the answer [`Spicomp::first_conflict`] gives, drone for drone.
     pub(super) fn probe<'a>(
         &self,

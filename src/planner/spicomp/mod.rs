@@ -129,9 +129,11 @@ enum Undo {
 /// How far below a frame the planner looks for pixels that pre-positioned drones wait for.
 const LOOKAHEAD_TICKS: u64 = 8;
 
-/// Drones per conflict query a trial is charged for its set-up in the work budget: measured,
-/// a trial's fixed cost is about 0.25 µs per drone (1,000 drones: 0.25 ms; 16,000: 4 ms) and a
-/// query about 1 µs.
+/// Drones per conflict query a trial is charged for its set-up in the work budget. Measured
+/// when it was set, a trial's fixed cost was about 0.25 µs per drone and a query about 1 µs.
+/// Since the frames of a tick share their openings' sweeps, a frame's time at 16,000 drones
+/// follows its queries alone (about 3.4 µs each, all in), and this charge stands for the
+/// work around them.
 const TRIAL_QUERIES_PER_DRONE: usize = 4;
 /// What a conflict probe's spread allows beyond the reach its candidates keep within (their
 /// rounding).
