@@ -732,10 +732,20 @@ impl Spicomp {
             clearance,
         } = *geometry;
         let last_move = self.conveyor.last_moves.borrow().get(&(i as u32)).copied();
-        if let Some((from, to)) = last_move
-            && from == at
-            && self.conveyor_move_is_clear(parent_plan, draft, i, to, clearance)
-        {
+        let made_again = last_move
+            .filter(|&(from, _)| from == at)
+            .and_then(|(_, to)| {
+                self.first_clear_move(
+                    positions,
+                    &draft.plan,
+                    &draft.grid,
+                    (i as u32, at, 0.0),
+                    reach + SPREAD_SLACK,
+                    [to],
+                    |p| !draft.blocks_open_pixel(p, clearance),
+                )
+            });
+        if let Some(to) = made_again {
             return Some(ConveyorStep::Move(to));
         }
         let depth = at.dot(normal);
@@ -808,28 +818,6 @@ impl Spicomp {
                 .insert(i as u32, (at, to));
         }
         Some(free.map_or(ConveyorStep::Blocked, ConveyorStep::Move))
-    }
-
-    /// Whether drone `i` may make the conveyor move to `to` in `draft`: clear of every other
-    /// motion and of the open pixels.
-    fn conveyor_move_is_clear(
-        &self,
-        parent_plan: &FramePlan,
-        draft: &Draft,
-        i: usize,
-        to: Vec3,
-        clearance: f32,
-    ) -> bool {
-        let positions = &parent_plan.positions;
-        let mv = DelayedMove {
-            from: positions[i],
-            to,
-            delay: 0.0,
-        };
-        !draft.blocks_open_pixel(to, clearance)
-            && self
-                .first_conflict(positions, &draft.plan, &draft.grid, i as u32, &mv)
-                .is_none()
     }
 }
 
@@ -1008,8 +996,6 @@ mod tests {
         assert!(detours(Vec3::ZERO, Vec3::Y * 0.5, (a, b), 0.8).is_none());
     }
 
-    /// Two drones meeting head-on in the lane, each bound for a bin behind the other, pass
-    /// each other: with only the small sidesteps each stood in the other's way for good.
     /// A planner of `positions` (drone 0 on the tree's one pixel) with one lane 1.55 m behind
     /// the parking plane at `parking`.
     fn lane_planner(tree: &FrameTree, positions: Vec<Vec3>, parking: f32) -> Spicomp {
@@ -1028,6 +1014,8 @@ mod tests {
         Spicomp::new(tree, root, Limits::default(), params)
     }
 
+    /// Two drones meeting head-on in the lane, each bound for a bin behind the other, pass
+    /// each other: with only the small sidesteps each stood in the other's way for good.
     #[test]
     fn drones_meeting_head_on_in_the_lane_pass_each_other() {
         use crate::model::{Frame, Pixel, Rgb, TrackedPixel};
