@@ -16,8 +16,8 @@
 //! move safely waits, and is asked again once the others have moved.
 //! A bin keeps a floor of idle drones whatever its demand: three next to the hops the frame
 //! tree holds (where a sprite's next look or a shot's next spot needs them at once), one
-//! elsewhere where demand is foreseen and one in every other bin where none is (none while
-//! the game anticipates pixels).
+//! elsewhere where demand is foreseen and one in every other bin where none is (while the
+//! game anticipates pixels, one only in the bins next to demand).
 
 use super::*;
 use crate::motion::floor_to_i32;
@@ -50,6 +50,12 @@ const KEEP_AWAY_FROM_HOPS: f32 = 1.0;
 /// 13 m. At two, the breakout's ball met no drone in a top corner of the display three times
 /// in the sweep's 20 games (docs/experiments.md §6).
 const FORESEEN_WITHIN: i32 = 3;
+
+/// ... and while the game anticipates pixels, the bins within which demand counts as
+/// foreseen: the one ring around each bin with demand. At two rings the floor held back the
+/// drones a wave wanted (invaders seeds 200–299: 437 frames and 1,106 pixel-frames short,
+/// against 331 and 670 at one ring and 462 and 729 with no floor).
+const NEXT_TO_DEMAND: i32 = 1;
 
 /// The stock a planning call moves idle drones by (see [`Spicomp::take_stock`]): which bin
 /// each moving drone is bound for.
@@ -495,23 +501,24 @@ impl Spicomp {
         );
         // Pixels anticipated outrank the floor away from the hops: that floor holds
         // one drone in nearly every bin, and with it kept few drones were free to go (an
-        // invaders wave's bins gained 8 drones in 5 s of the 135 wanted).
-        let keep_away = if claimed > 0.0 {
-            0.0
+        // invaders wave's bins gained 8 drones in 5 s of the 135 wanted). The bins right next
+        // to demand keep theirs even then: without them a wave drained the sky between the
+        // enemies and the ship, and a bomb or an explosion there met no drone within reach
+        // (invaders on 200 seeds, 40–79, 100–159 and 200–299: 1,026 frames short, 871 with
+        // them; as many pixel-frames, 1,661 and 1,638).
+        let (foreseen_within, elsewhere) = if claimed > 0.0 {
+            (NEXT_TO_DEMAND, 0.0)
         } else {
-            KEEP_AWAY_FROM_HOPS
+            (FORESEEN_WITHIN, KEEP_AWAY_FROM_HOPS)
         };
-        // Where demand is foreseen matters only where that floor holds at all.
-        let foreseen = if keep_away > 0.0 {
-            BinMask::around(self.demand.bins(), FORESEEN_WITHIN)
-        } else {
-            BinMask::default()
-        };
+        let foreseen = BinMask::around(self.demand.bins(), foreseen_within);
         let keep = |bin: (i32, i32)| {
             if near_hops.contains(bin) {
                 KEEP_NEAR_HOPS
-            } else if (bin.0 + bin.1).rem_euclid(2) == 0 || foreseen.contains(bin) {
-                keep_away
+            } else if foreseen.contains(bin) {
+                KEEP_AWAY_FROM_HOPS
+            } else if (bin.0 + bin.1).rem_euclid(2) == 0 {
+                elsewhere
             } else {
                 0.0
             }
@@ -1059,6 +1066,36 @@ mod tests {
             at[1],
             at[2]
         );
+    }
+
+    /// While a wave is anticipated, a drone parked in a bin next to demand stays (a bomb or an
+    /// explosion there needs it within reach), and one far from any demand goes.
+    #[test]
+    fn a_bin_next_to_demand_keeps_its_drone_while_a_wave_is_anticipated() {
+        use crate::model::{Frame, Pixel, Rgb};
+        let frame = Frame::new(vec![Pixel::new(Vec3::new(0.0, 0.0, 60.0), Rgb::WHITE)], 1.5);
+        let tree = FrameTree::new(frame.unwrap(), 0, 0.1);
+        let parking = 3.1;
+        // The lane planner's lateral axes: its display normal is Y.
+        let (a, b) = Vec3::Y.any_orthonormal_pair();
+        let place = |bin: (i32, i32)| {
+            let (u, v) = bin_centre(bin);
+            a * u + b * v + Vec3::Y * parking
+        };
+        let demand = (0, 0);
+        let (next_to_demand, far, wave) = ((1, 0), (3, 0), (-6, 0));
+        let positions = vec![Vec3::new(0.0, 0.0, 60.0), place(next_to_demand), place(far)];
+        let mut planner = lane_planner(&tree, positions, parking);
+        assert_eq!(planner.lateral_axes(), (a, b));
+        planner.set_demand(&[place(demand)], 1.0);
+        planner.anticipate(&[place(wave)]);
+        planner.take_stock(&tree, tree.root());
+        let goals = &planner.conveyor.goals;
+        assert!(
+            !goals.contains_key(&1),
+            "the drone next to demand left: {goals:?}"
+        );
+        assert!(goals.contains_key(&2), "the drone far from demand stayed");
     }
 
     #[test]
