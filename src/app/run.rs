@@ -182,6 +182,13 @@ pub fn run(app: &super::App, args: Args) -> anyhow::Result<ExitCode> {
             short_frame_ranges(&stats.short_frames)
         );
     }
+    if !stats.unshowable_pixels.is_empty() {
+        let pixels: u32 = stats.unshowable_pixels.iter().map(|&(_, n)| n).sum();
+        println!(
+            "{pixels} sprite pixels left out of {} frames: no drone could show them right after the frame before",
+            stats.unshowable_pixels.len()
+        );
+    }
     // Missing pixels at the reported short frames are expected; anything else is a breach.
     let short = !stats.short_frames.is_empty();
     let unexpected = engine.unexpected_breaches(&report);

@@ -49,9 +49,18 @@ enum Growth {
     },
 }
 
-/// A grown child frame: its world, frame, pixel keys and tracking from the parent.
-type GrownChild =
-    Result<(World, Frame, Vec<PixelKey>, Vec<crate::model::TrackedPixel>), EngineError>;
+/// A grown child frame: its world, frame, pixel keys, tracking from the parent, and how
+/// many sprite pixels it leaves out as unshowable (see [`SkyCanvas::unshowable`]).
+type GrownChild = Result<
+    (
+        World,
+        Frame,
+        Vec<PixelKey>,
+        Vec<crate::model::TrackedPixel>,
+        u32,
+    ),
+    EngineError,
+>;
 
 /// How an engine is set up.
 #[derive(Clone, Debug)]
@@ -547,6 +556,10 @@ pub struct EngineStats {
     /// Frames flown short of pixels (after a drone loss, or degraded after holding too long):
     /// `(tick, missing pixels)`.
     pub short_frames: Vec<(u64, usize)>,
+    /// Frames flown without sprite pixels no drone could show right after the frame before
+    /// (each lay next to a pixel of that frame going out, whose drone holds it lit too long to
+    /// let another drone come): `(tick, pixels left out)`.
+    pub unshowable_pixels: Vec<(u64, u32)>,
     /// Times the controller, having held too long, let frames go short to keep the game going.
     pub degraded_spells: u32,
     /// Ticks of the short frames (also in `short_frames`) let go short after holding too long,
@@ -662,6 +675,8 @@ pub struct Engine {
     degraded_until: Option<u64>,
     /// Held copies of a frame inserted while the buffer was dry.
     held_copies: rustc_hash::FxHashSet<FrameId>,
+    /// Sprite pixels each frame of the tree leaves out as unshowable, where it leaves any.
+    unshowable: FxHashMap<FrameId, u32>,
     /// Why the opening frames could not all be planned, if they could not.
     opening_error: Option<PlanError>,
     /// The kind of the last replan's failure (`None` after a replan that planned everything).
@@ -772,6 +787,7 @@ impl Engine {
             held_in_a_row: 0,
             degraded_until: None,
             held_copies: Default::default(),
+            unshowable: FxHashMap::default(),
             opening_error: None,
             last_failure: None,
             last_replan_out_of_budget: false,
@@ -1419,6 +1435,7 @@ impl Engine {
         for f in removed {
             self.worlds.remove(f);
             self.held_copies.remove(f);
+            self.unshowable.remove(f);
         }
     }
 
@@ -1505,6 +1522,10 @@ impl Engine {
         });
         if !missing.is_empty() {
             self.note_short_frame(self.tree.node(next).tick, missing);
+        }
+        if let Some(left_out) = self.unshowable.remove(&next) {
+            let tick = self.tree.node(next).tick;
+            self.stats.unshowable_pixels.push((tick, left_out));
         }
         let root_node = self.tree.node(root);
         let next_node = self.tree.node(next);
@@ -1630,6 +1651,12 @@ impl Engine {
                 tree: &self.tree,
                 reach: self.config.limits.reach(self.config.step),
                 step: self.config.step,
+                hop: self
+                    .config
+                    .limits
+                    .reach(self.config.step * (1.0 - self.config.planner.hold_fraction as f64))
+                    * self.config.planner.reach_margin,
+                clearance: self.config.limits.safe_distance + self.config.planner.clearance_margin,
                 initial,
             };
             let grown: Vec<Vec<GrownChild>> = jobs
@@ -1717,12 +1744,15 @@ impl Engine {
         decision: Option<DecisionVariable>,
     ) -> Result<(), EngineError> {
         for grown in children {
-            let (child_world, frame, child_keys, tracking) = grown?;
+            let (child_world, frame, child_keys, tracking, left_out) = grown?;
             self.stats.max_pixels = self.stats.max_pixels.max(frame.len());
             let child = self
                 .tree
                 .add_child(leaf, frame, tracking)
                 .expect("tracking built from these frames");
+            if left_out > 0 {
+                self.unshowable.insert(child, left_out);
+            }
             self.worlds.insert(child, (child_world, child_keys));
         }
         if let Some(d) = decision {
@@ -1840,9 +1870,16 @@ struct Grower<'a> {
     tree: &'a FrameTree,
     reach: f32,
     step: f64,
+    /// How far a drone that showed a pixel can fly in what is left of the step after its hold.
+    hop: f32,
+    /// The planner's clearance between drones.
+    clearance: f32,
     /// Building the opening tree: tracking too fast for the drones is refused.
     initial: bool,
 }
+
+/// Rounds of [`Grower::grow`] leaving unshowable pixels out of a frame.
+const UNSHOWABLE_ROUNDS: usize = 3;
 
 impl Grower<'_> {
     /// The child of `leaf` for `option`: the game stepped, its frame, and the tracking from
@@ -1872,11 +1909,38 @@ impl Grower<'_> {
             check_tracking_speed(parent_frame, &frame, &matched, self.reach, self.step)?;
         }
         let reach = self.reach;
-        let mut tracking =
-            SkyCanvas::tracking((parent_frame, keys), (&frame, &child_keys), reach, reach);
-        self.canvas
-            .separate_passes(parent_frame, &frame, &mut tracking);
-        Ok((child_world, frame, child_keys, tracking))
+        let track = |frame: &Frame, child_keys: &[PixelKey]| {
+            let mut tracking =
+                SkyCanvas::tracking((parent_frame, keys), (frame, child_keys), reach, reach);
+            self.canvas
+                .separate_passes(parent_frame, frame, &mut tracking);
+            tracking
+        };
+        let mut tracking = track(&frame, &child_keys);
+        let mut frame = frame;
+        let mut child_keys = child_keys;
+        // Pixels no drone can show right after the parent are left out of the frame; a pixel
+        // they hid comes back and may be one such in its turn, so a few rounds.
+        let mut hidden: FxHashSet<(u32, u32)> = FxHashSet::default();
+        let mut left_out = 0;
+        for _ in 0..UNSHOWABLE_ROUNDS {
+            let unshowable =
+                SkyCanvas::unshowable(parent_frame, &frame, &tracking, self.hop, self.clearance);
+            if unshowable.is_empty() {
+                break;
+            }
+            left_out += unshowable.len() as u32;
+            hidden.extend(unshowable.iter().map(|&j| {
+                let k = child_keys[j as usize];
+                (k.0, k.1)
+            }));
+            (frame, child_keys) = self
+                .canvas
+                .rasterize_hiding(&child_world, &hidden)
+                .map_err(|source| EngineError::Frame { tick, source })?;
+            tracking = track(&frame, &child_keys);
+        }
+        Ok((child_world, frame, child_keys, tracking, left_out))
     }
 }
 

@@ -200,6 +200,17 @@ impl SkyCanvas {
     /// layers are drawn first; a pixel that would come closer than the safe distance to one
     /// already drawn is hidden behind it. Hopping sprites snap to whole cells.
     pub(crate) fn rasterize(&self, world: &World) -> Result<(Frame, Vec<PixelKey>), FrameError> {
+        self.rasterize_hiding(world, &FxHashSet::default())
+    }
+
+    /// Rasterises a world as [`SkyCanvas::rasterize`] does, leaving out the sprite pixels
+    /// `hidden` names (entity id, sprite pixel): those no drone can show (see
+    /// [`SkyCanvas::unshowable`]). A pixel they would have hidden is drawn instead.
+    pub(crate) fn rasterize_hiding(
+        &self,
+        world: &World,
+        hidden: &FxHashSet<(u32, u32)>,
+    ) -> Result<(Frame, Vec<PixelKey>), FrameError> {
         let mut order: Vec<usize> = (0..world.entities().len()).collect();
         order.sort_by_key(|&i| {
             let e = &world.entities()[i];
@@ -214,7 +225,8 @@ impl SkyCanvas {
         for i in order {
             let e = &world.entities()[i];
             for (k, (p, cell)) in drawn_cells(e).enumerate() {
-                if !self.on_canvas(cell) || p.color.is_dark() {
+                let left_out = hidden.contains(&(e.id.0, k as u32));
+                if !self.on_canvas(cell) || p.color.is_dark() || left_out {
                     continue;
                 }
                 let at = self.to_sky(cell);
@@ -329,6 +341,48 @@ impl SkyCanvas {
         }
         hand_over(parent, child, regroup, &mut tracked);
         tracked
+    }
+
+    /// The new pixels of `child` (tracked from no pixel of `parent`) that no drone can show
+    /// right after `parent`: each lies farther than `hop` from a pixel of `parent` that goes
+    /// out, yet nearer than `clearance - hop`. That pixel's drone holds it lit for most of the
+    /// step and then reaches only `hop` metres, too short to serve the new pixel; and any other
+    /// drone must keep the clearance from it until then, which leaves it more than `hop` from
+    /// the new pixel, too far to arrive (the jumper's hero landing next to a platform cell
+    /// that scrolled to 1.06 m of its foot: every replan of such a frame failed).
+    pub(crate) fn unshowable(
+        parent: &Frame,
+        child: &Frame,
+        tracked: &[TrackedPixel],
+        hop: f32,
+        clearance: f32,
+    ) -> Vec<u32> {
+        let within = clearance - hop;
+        if within <= hop {
+            return Vec::new();
+        }
+        let mut gone = vec![true; parent.len()];
+        let mut new = vec![true; child.len()];
+        for w in tracked {
+            gone[w.start as usize] = false;
+            new[w.end as usize] = false;
+        }
+        let mut grid = SpatialHash::new(2.0 * within);
+        for (i, p) in parent.pixels().iter().enumerate() {
+            if gone[i] {
+                grid.insert(p.position, i as u32);
+            }
+        }
+        (0..child.len() as u32)
+            .filter(|&j| new[j as usize])
+            .filter(|&j| {
+                let q = child.pixels()[j as usize].position;
+                grid.any_near(q, within, |i| {
+                    let d = parent.pixels()[i as usize].position.distance(q);
+                    d > hop && d < within
+                })
+            })
+            .collect()
     }
 
     /// Drops the tracking of one pixel of each pair whose straight-line motions pass closer
@@ -592,5 +646,77 @@ mod tests {
             vec![0, 2, 3],
             "the lower layer's crossing pixel hops instead"
         );
+    }
+
+    /// A new pixel next to a pixel going out is unshowable between the reach left after the
+    /// hold and the clearance less that reach: nearer, the old pixel's drone hops to it;
+    /// farther, another drone can wait clear and come in. A pixel going out that another
+    /// carries on does not count.
+    #[test]
+    fn a_new_pixel_next_to_one_going_out_is_unshowable_only_in_between() {
+        let px = |x: f32| Pixel::new(Vec3::new(x, 0.0, 0.0), Rgb::WHITE);
+        let (hop, clearance) = (0.32, 1.51);
+        let parent = Frame::new(vec![px(0.0), px(10.0)], 1.5).unwrap();
+        let unshowable_at = |x: f32, tracked: &[TrackedPixel]| {
+            let child = Frame::new(vec![px(x), px(10.5)], 1.5).unwrap();
+            SkyCanvas::unshowable(&parent, &child, tracked, hop, clearance)
+        };
+        // Pixel 1 of the parent carries on to pixel 1 of the child (0.5 m on).
+        let carried = [TrackedPixel { start: 1, end: 1 }];
+        assert_eq!(
+            unshowable_at(1.06, &carried),
+            vec![0],
+            "the jumper's landing"
+        );
+        assert!(
+            unshowable_at(0.3, &carried).is_empty(),
+            "its drone hops there"
+        );
+        assert!(
+            unshowable_at(1.2, &carried).is_empty(),
+            "another drone comes"
+        );
+        // The same pixel 1.06 m from the parent's pixel 1, which carries on instead.
+        assert!(
+            unshowable_at(10.0 - 1.06, &carried).is_empty(),
+            "next to a pixel carried on"
+        );
+        let untracked = unshowable_at(10.0 - 1.06, &[]);
+        assert_eq!(
+            untracked,
+            vec![0, 1],
+            "both new, each next to one going out"
+        );
+    }
+
+    /// A sprite pixel left out of a frame is not drawn, and a pixel of a lower layer that it
+    /// hid is drawn in its place.
+    #[test]
+    fn a_pixel_left_out_lets_the_one_it_hid_be_drawn() {
+        let canvas = canvas();
+        let mut world = World::new(20, 20, 1);
+        let dot = Arc::new(Sprite::from_rows(&["#"], |_| Rgb::WHITE));
+        let high = world.spawn(
+            Entity::new(
+                Tag::Player,
+                Vec2::new(5.0, 5.0),
+                dot.clone(),
+                Motion::Hopping,
+            )
+            .on_layer(2),
+        );
+        world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(5.3, 5.0),
+            dot,
+            Motion::Tracked,
+        ));
+        let (frame, keys) = canvas.rasterize(&world).unwrap();
+        assert_eq!(frame.len(), 1, "the lower pixel is hidden");
+        assert_eq!(keys[0].0, high.0);
+        let left_out: FxHashSet<(u32, u32)> = [(high.0, 0)].into_iter().collect();
+        let (frame, keys) = canvas.rasterize_hiding(&world, &left_out).unwrap();
+        assert_eq!(frame.len(), 1);
+        assert_ne!(keys[0].0, high.0, "the lower pixel is drawn");
     }
 }
