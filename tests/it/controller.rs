@@ -519,3 +519,81 @@ fn hidden_drones_wait_at_the_edge_where_an_anticipated_sprite_will_fly_in() {
         "{waiting} dark drones wait for the {wall}-pixel wall, {on_canvas} of its pixels on the canvas"
     );
 }
+
+/// A tracked platform cell that goes out at tick 12, half a cell (1.06 m) from where a hopping
+/// hero cell appears at once: the cell's drone holds it lit for most of that step, so no drone
+/// can show the hero's cell in that frame.
+struct Landing;
+
+impl Game for Landing {
+    fn name(&self) -> &'static str {
+        "landing"
+    }
+    fn title(&self) -> &'static str {
+        "Landing"
+    }
+    fn description(&self) -> &'static str {
+        "a cell going out where another comes"
+    }
+    fn canvas_size(&self) -> (u32, u32) {
+        (16, 8)
+    }
+    fn default_drones(&self) -> usize {
+        30
+    }
+    fn init(&self, world: &mut World) {
+        let cell = Arc::new(Sprite::rect(1, 1, Rgb::new(0, 200, 255)));
+        world.spawn(Entity::new(
+            Tag::Enemy,
+            Vec2::new(8.5, 3.0),
+            cell,
+            Motion::Tracked,
+        ));
+    }
+    fn decision(&self, _: &World) -> Option<Decision> {
+        None
+    }
+    fn update(&self, world: &mut World, _: Option<&'static str>) {
+        if world.tick == 12 {
+            for id in world.with_tag(Tag::Enemy) {
+                world.despawn(id);
+            }
+            let hero = Arc::new(Sprite::rect(1, 1, Rgb::new(255, 80, 80)));
+            world.spawn(Entity::new(
+                Tag::Player,
+                Vec2::new(8.0, 3.0),
+                hero,
+                Motion::Hopping,
+            ));
+        }
+    }
+    fn key_bindings(&self) -> Vec<KeyBinding> {
+        Vec::new()
+    }
+}
+
+/// The frame in which the hero's cell appears leaves it out, the next shows it, the flight
+/// is clean and the engine reports the one pixel left out.
+#[test]
+fn a_pixel_no_drone_can_show_after_the_frame_before_is_left_out_and_reported() {
+    let mut config = EngineConfig {
+        drones: 30,
+        seed: 3,
+        buffer_depth: 6,
+        lead_in_ticks: 4,
+        ..EngineConfig::default()
+    };
+    config.planner.work_budget = Some(60_000);
+    let mut engine = Engine::new(Arc::new(Landing), config).expect("the landing plans");
+    run_headless(&mut engine, &mut Driver::Idle, 30, |_, _| {});
+    let stats = engine.stats();
+    assert_eq!(
+        stats.unshowable_pixels.len(),
+        1,
+        "{:?}",
+        stats.unshowable_pixels
+    );
+    assert_eq!(stats.unshowable_pixels[0].1, 1);
+    assert!(stats.short_frames.is_empty(), "{:?}", stats.short_frames);
+    assert!(engine.verify_flight().is_clean());
+}

@@ -28,6 +28,9 @@ struct Run {
     longest_hold: u32,
     short_frames: usize,
     most_missing: usize,
+    /// Sprite pixels the frames flown left out: no drone could show them right after the
+    /// frame before.
+    left_out: u32,
     misses: u32,
     p50_ms: f64,
     p99_ms: f64,
@@ -78,6 +81,7 @@ fn fly(game: Arc<dyn Game>, seed: u64, ticks: u64) -> Run {
     run.longest_hold = stats.longest_hold;
     run.short_frames = stats.short_frames.len();
     run.most_missing = stats.short_frames.iter().map(|s| s.1).max().unwrap_or(0);
+    run.left_out = stats.unshowable_pixels.iter().map(|s| s.1).sum();
     run.misses = stats.misses;
     run.p50_ms = quantile(&stats.planning_ms, 0.5);
     run.p99_ms = quantile(&stats.planning_ms, 0.99);
@@ -111,12 +115,12 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         .collect();
     bar.finish_and_clear();
     let mut runs_csv = String::from(
-        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,presses,waited_presses,latency_p50_s,latency_max_s,score,held_by_cause,held_by_sprite,error\n",
+        "game,seed,drones,held_ticks,longest_hold,short_frames,most_missing,misses,p50_ms,p99_ms,breaches,unexpected_breaches,presses,waited_presses,latency_p50_s,latency_max_s,score,held_by_cause,held_by_sprite,error,left_out_pixels\n",
     );
     for r in &runs {
         let _ = writeln!(
             runs_csv,
-            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},{},{},{:.2},{:.2},{},\"{}\",\"{}\",\"{}\"",
+            "{},{},{},{},{},{},{},{},{:.2},{:.2},{},{},{},{},{:.2},{:.2},{},\"{}\",\"{}\",\"{}\",{}",
             r.game,
             r.seed,
             r.drones,
@@ -136,16 +140,17 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
             r.score,
             r.causes,
             counts_by_key(&r.short_of, "; "),
-            r.error.as_deref().unwrap_or("")
+            r.error.as_deref().unwrap_or(""),
+            r.left_out
         );
     }
     let mut summary_csv = String::from(
-        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,presses_total,waited_presses_total,latency_max_s,score_mean,runs_with_unexpected_breaches,errors,missing_pixels_total,most_missing_max\n",
+        "game,seeds,held_mean,held_max,longest_hold_max,short_frames_total,short_frames_max,misses_mean,p50_ms_median,p99_ms_max,presses_total,waited_presses_total,latency_max_s,score_mean,runs_with_unexpected_breaches,errors,missing_pixels_total,most_missing_max,left_out_pixels_total\n",
     );
     let mut table = format!(
         "{} seeds ({}..{}), {ticks} ticks each, default drones, work budget, longest hold {DEFAULT_LONGEST_HOLD}, frames due go short on time\n\n\
-         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | pixels missing (pixel-frames; most in a frame) | misses mean | planning p50 / p99 (ms) | presses waited (of all), longest latency (s) | score mean | verdict |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | game | drones | held ticks mean | held max | longest hold | frames short (total, worst run) | pixels missing (pixel-frames; most in a frame) | pixels left out | misses mean | planning p50 / p99 (ms) | presses waited (of all), longest latency (s) | score mean | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         seeds.len(),
         seeds.first().copied().unwrap_or(0),
         seeds.last().map_or(0, |s| s + 1),
@@ -166,6 +171,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         // Every breach of a clean run is a pixel missing at a frame it reported short.
         let missing_total: usize = flown.iter().map(|r| r.breaches).sum();
         let most_missing = flown.iter().map(|r| r.most_missing).max().unwrap_or(0);
+        let left_out: u32 = flown.iter().map(|r| r.left_out).sum();
         let misses = flown.iter().map(|r| r.misses as f64).sum::<f64>() / n;
         let p50s: Vec<f64> = flown.iter().map(|r| r.p50_ms).collect();
         let p50 = quantile(&p50s, 0.5);
@@ -179,7 +185,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         let drones = flown.first().map_or(0, |r| r.drones);
         let _ = writeln!(
             summary_csv,
-            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{presses},{waited},{latency_max:.2},{score:.1},{unclean},{errors},{missing_total},{most_missing}",
+            "{},{},{held_mean:.1},{held_max},{longest},{short_total},{short_max},{misses:.1},{p50:.2},{p99:.2},{presses},{waited},{latency_max:.2},{score:.1},{unclean},{errors},{missing_total},{most_missing},{left_out}",
             game.name(),
             mine.len()
         );
@@ -189,7 +195,7 @@ pub(super) fn games(seeds: &[u64], ticks: u64) -> anyhow::Result<Report> {
         };
         let _ = writeln!(
             table,
-            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {missing_total}; {most_missing} | {misses:.1} | {p50:.1} / {p99:.1} | {waited} ({presses}), {latency_max:.1} | {score:.0} | {verdict} |",
+            "| {} | {drones} | {held_mean:.1} | {held_max} | {longest} | {short_total}, {short_max} | {missing_total}; {most_missing} | {left_out} | {misses:.1} | {p50:.1} / {p99:.1} | {waited} ({presses}), {latency_max:.1} | {score:.0} | {verdict} |",
             game.name()
         );
         let mut short_of: BTreeMap<String, u32> = BTreeMap::new();
