@@ -1654,7 +1654,7 @@ impl Engine {
                 hop: self
                     .config
                     .limits
-                    .reach(self.config.step * (1.0 - self.config.planner.hold_fraction as f64))
+                    .reach(self.config.step - self.hold_time())
                     * self.config.planner.reach_margin,
                 clearance: self.config.limits.safe_distance + self.config.planner.clearance_margin,
                 initial,
@@ -1894,7 +1894,7 @@ impl Grower<'_> {
         let tick = self.tree.node(leaf).tick + 1;
         let mut child_world = world.clone();
         step_world(self.game, &mut child_world, option);
-        let (frame, child_keys) = self
+        let (mut frame, mut child_keys) = self
             .canvas
             .rasterize(&child_world)
             .map_err(|source| EngineError::Frame { tick, source })?;
@@ -1917,8 +1917,6 @@ impl Grower<'_> {
             tracking
         };
         let mut tracking = track(&frame, &child_keys);
-        let mut frame = frame;
-        let mut child_keys = child_keys;
         // Pixels no drone can show right after the parent are left out of the frame; a pixel
         // they hid comes back and may be one such in its turn, so a few rounds.
         let mut hidden: FxHashSet<(u32, u32)> = FxHashSet::default();

@@ -89,16 +89,9 @@ fn hand_over(
     reach: f32,
     tracked: &mut Vec<TrackedPixel>,
 ) {
-    let mut gone = vec![true; parent.len()];
-    let mut new = vec![true; child.len()];
-    for w in tracked.iter() {
-        gone[w.start as usize] = false;
-        new[w.end as usize] = false;
-    }
-    // Most frames of a scrolling or still picture track every pixel: nothing to pair.
-    if !gone.contains(&true) || !new.contains(&true) {
+    let Some((gone, new)) = untracked_ends(parent, child, tracked) else {
         return;
-    }
+    };
     let mut grid = SpatialHash::new(reach.max(0.1));
     for (i, p) in parent.pixels().iter().enumerate() {
         if gone[i] {
@@ -119,6 +112,23 @@ fn hand_over(
         });
     }
     pair_nearest_first(pairs, tracked);
+}
+
+/// Which pixels of `parent` go out (`tracked` carries them to no pixel of `child`) and which
+/// of `child` are new (carried from none), or `None` where either kind is missing: most
+/// frames of a scrolling or still picture track every pixel, and there is nothing to pair.
+fn untracked_ends(
+    parent: &Frame,
+    child: &Frame,
+    tracked: &[TrackedPixel],
+) -> Option<(Vec<bool>, Vec<bool>)> {
+    let mut gone = vec![true; parent.len()];
+    let mut new = vec![true; child.len()];
+    for w in tracked {
+        gone[w.start as usize] = false;
+        new[w.end as usize] = false;
+    }
+    (gone.contains(&true) && new.contains(&true)).then_some((gone, new))
 }
 
 /// The key of a frame pixel: which entity's which sprite pixel it is, and whether it tracks.
@@ -361,12 +371,9 @@ impl SkyCanvas {
         if within <= hop {
             return Vec::new();
         }
-        let mut gone = vec![true; parent.len()];
-        let mut new = vec![true; child.len()];
-        for w in tracked {
-            gone[w.start as usize] = false;
-            new[w.end as usize] = false;
-        }
+        let Some((gone, new)) = untracked_ends(parent, child, tracked) else {
+            return Vec::new();
+        };
         let mut grid = SpatialHash::new(2.0 * within);
         for (i, p) in parent.pixels().iter().enumerate() {
             if gone[i] {
