@@ -597,3 +597,62 @@ fn a_pixel_no_drone_can_show_after_the_frame_before_is_left_out_and_reported() {
     assert!(stats.short_frames.is_empty(), "{:?}", stats.short_frames);
     assert!(engine.verify_flight().is_clean());
 }
+
+/// A bar of tracked cells falling into the slot of a U drawn over it: each cell goes out in
+/// the slot, hidden by the U's bottom, and its drone, dark among the U's lit cells, can leave
+/// only backwards, to the same place in the parking as the cell before.
+struct Slot;
+
+impl Game for Slot {
+    fn name(&self) -> &'static str {
+        "slot"
+    }
+    fn title(&self) -> &'static str {
+        "Slot"
+    }
+    fn description(&self) -> &'static str {
+        "a bar falling into a slot of a sprite drawn over it"
+    }
+    fn canvas_size(&self) -> (u32, u32) {
+        (16, 20)
+    }
+    fn default_drones(&self) -> usize {
+        60
+    }
+    fn init(&self, world: &mut World) {
+        let u = Arc::new(Sprite::from_rows(&["#.#", "#.#", "###"], |_| {
+            Rgb::new(250, 250, 250)
+        }));
+        world.spawn(Entity::new(Tag::Score, Vec2::new(6.0, 6.0), u, Motion::Hopping).on_layer(10));
+        let bar = Arc::new(Sprite::rect(1, 8, Rgb::new(255, 90, 230)));
+        world.spawn(
+            Entity::new(Tag::Enemy, Vec2::new(7.0, 11.0), bar, Motion::Tracked)
+                .with_velocity(Vec2::new(0.0, -0.3)),
+        );
+    }
+    fn decision(&self, _: &World) -> Option<Decision> {
+        None
+    }
+    fn update(&self, _: &mut World, _: Option<&'static str>) {}
+    fn key_bindings(&self) -> Vec<KeyBinding> {
+        Vec::new()
+    }
+}
+
+/// The drones of the bar's cells going out in the slot make way for one another in the
+/// parking behind it: no frame goes short and none holds.
+#[test]
+fn drones_going_out_one_after_another_in_a_slot_each_find_parking() {
+    let mut config = EngineConfig {
+        drones: 60,
+        seed: 5,
+        ..EngineConfig::default()
+    };
+    config.planner.work_budget = Some(60_000);
+    let mut engine = Engine::new(Arc::new(Slot), config).expect("the slot plans");
+    run_headless(&mut engine, &mut Driver::Idle, 70, |_, _| {});
+    let stats = engine.stats();
+    assert!(stats.short_frames.is_empty(), "{:?}", stats.short_frames);
+    assert_eq!(stats.longest_hold, 0, "{:?}", stats.held_by_cause);
+    assert!(engine.verify_flight().is_clean());
+}

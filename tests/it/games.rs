@@ -554,7 +554,7 @@ fn no_hold_outlasts_the_longest_hold() {
 fn a_frame_that_cannot_be_served_whole_goes_short_on_time_instead_of_holding() {
     use swarmcade::controller::{Driver, run_headless};
     let fly = |short_when_due: bool| {
-        let mut engine = budgeted_engine("invaders", 8, |c| {
+        let mut engine = budgeted_engine("invaders", 1, |c| {
             c.short_when_due = short_when_due;
             c.press_wait = 0.0;
         });

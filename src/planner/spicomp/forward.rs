@@ -79,7 +79,9 @@ impl Spicomp {
     /// tracked sprites, and drones left in the transit plane would block its traffic. Drones
     /// idle in the display plane start back only when a tracked sprite comes near (they may
     /// still serve the next hop of a bullet at distance zero). A drone whose spot behind is
-    /// taken slides sideways on its way in.
+    /// taken slides sideways on its way in; where all of that is taken too, it heads for the
+    /// nearest free place in the parking, sideways along the street half way back (see
+    /// [`street_steps`]).
     ///
     /// With `early` (before the forward search) only drones standing in the display plane
     /// near a tracked sprite start back, and none a pixel of this frame could use where it
@@ -151,6 +153,17 @@ impl Spicomp {
                     targets.push(from + normal * back + dir * sideways);
                 }
             }
+            // Where the parking straight behind is taken (a sprite going out in the same
+            // place again and again sends its drones there one after another), last along
+            // the street half way back towards the nearest free place in it.
+            let behind = from + normal * (parking - depth);
+            if let Some(street) = self.street_depth()
+                && parking_taken(draft, i as u32, behind, clearance)
+                && let Some(spot) =
+                    free_parking_spot(draft, i as u32, behind, (side_a, side_b), clearance)
+            {
+                targets.extend(street_steps(from, spot, normal, reach, street));
+            }
             let chosen = self.first_clear_move(
                 &parent_plan.positions,
                 &draft.plan,
@@ -167,6 +180,14 @@ impl Spicomp {
                 draft.loose.set(i, true);
             }
         }
+    }
+
+    /// The depth half way between the display and the parking plane, where idle drones on
+    /// their way back move sideways clear of both (each is at least the clearance away);
+    /// `None` where the two are too close for that.
+    fn street_depth(&self) -> Option<f32> {
+        let parking = self.params.transit?.parking;
+        (parking >= 2.0 * self.clearance()).then_some(parking / 2.0)
     }
 
     /// How near a tracked drone an idle drone between the display and parking starts back.
@@ -374,6 +395,65 @@ impl NearTracked<'_> {
         }
         near
     }
+}
+
+/// Rings of places around a spot in the parking plane searched for a free one.
+const PARKING_RINGS: u32 = 3;
+
+/// Whether a drone of `draft` other than `mover` ends this step within `clearance` of `at`.
+fn parking_taken(draft: &Draft, mover: u32, at: Vec3, clearance: f32) -> bool {
+    draft.grid.any_near(at, clearance, |u| {
+        u != mover && draft.plan.positions[u as usize].distance(at) < clearance
+    })
+}
+
+/// The nearest place to `behind` (a spot in the parking plane, spanned by `sides`) that no
+/// drone of `draft` but `mover` takes (see [`parking_taken`]), ring by ring out to
+/// [`PARKING_RINGS`] rings a little over the clearance apart; `None` where all are taken.
+fn free_parking_spot(
+    draft: &Draft,
+    mover: u32,
+    behind: Vec3,
+    (side_a, side_b): (Vec3, Vec3),
+    clearance: f32,
+) -> Option<Vec3> {
+    let spacing = clearance * 1.1;
+    (1..=PARKING_RINGS).find_map(|ring| {
+        let radius = ring as f32 * spacing;
+        // Six places a ring at the first, twelve at the second, ...
+        let places = 6 * ring;
+        (0..places).find_map(|k| {
+            let angle = std::f32::consts::TAU * k as f32 / places as f32;
+            let at = behind + (side_a * angle.cos() + side_b * angle.sin()) * radius;
+            (at.z >= 1.0 && !parking_taken(draft, mover, at, clearance)).then_some(at)
+        })
+    })
+}
+
+/// Steps of `reach` from `from` to a free place `spot` in the parking by the street at depth
+/// `street`: back to the street and sideways there until straight in front of the spot, then
+/// back into it; after that, straight at the spot, and only sideways where the drone is.
+/// Three drones going out in one slot of the invaders' score display, each going straight
+/// back to the same spot in the parking, stopped half way behind one another, and the next
+/// was boxed in the display until the wave flying through the score went short (invaders
+/// seed 41, ticks 575–600: 26 frames short).
+fn street_steps(from: Vec3, spot: Vec3, normal: Vec3, reach: f32, street: f32) -> Vec<Vec3> {
+    let to = spot - from;
+    let depth = from.dot(normal);
+    let lateral = to - normal * to.dot(normal);
+    let (sideways, dir) = (lateral.length(), lateral.normalize_or_zero());
+    let target_depth = if sideways > 0.05 {
+        street
+    } else {
+        spot.dot(normal)
+    };
+    let back = (target_depth - depth).clamp(-reach, reach);
+    let side = (reach * reach - back * back).max(0.0).sqrt().min(sideways);
+    vec![
+        from + normal * back + dir * side,
+        from + to.clamp_length_max(reach),
+        from + dir * reach.min(sideways),
+    ]
 }
 
 #[cfg(test)]
