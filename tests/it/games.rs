@@ -622,6 +622,25 @@ fn a_boxed_in_idle_drone_finds_the_gap_between_its_neighbours() {
     assert_flies_whole("invaders", 223, 444);
 }
 
+/// A dark drone inside the marching formation, lit drones 1.5–1.7 m above and below it, is the
+/// only one that can reach a pixel of the invader next to it in time. Every move the relocation
+/// search tried from where it stands met the lit drones in the first two steps, even waiting;
+/// the branch's own plan for it (it rides the formation's step) was safe but not among them.
+/// With it the search rides that plan a step and turns off towards the pixel: frames 438–440
+/// went short of two pixels without it.
+#[test]
+fn a_relocation_boxed_in_a_marching_formation_rides_its_plan_out() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("invaders", 41, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(41), 441, |_, _| {});
+    let short = &engine.stats().short_frames;
+    assert!(
+        !short.iter().any(|&(tick, _)| (438..=440).contains(&tick)),
+        "frames short (tick, missing): {short:?}"
+    );
+    assert_only_reported_breaches(&engine);
+}
+
 /// The jumper's platforms scroll in at the right edge and free their drones at the left: the
 /// conveyor must carry the stock across, and a floor of one idle drone in every bin of the sky
 /// held it in place instead, far from any demand (here frames 286–294 went short of a

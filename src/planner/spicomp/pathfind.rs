@@ -10,8 +10,9 @@
 //! search is depth-first with the moves ordered by preference: to the *staging point* right
 //! behind the pixel (one transit gap back, where no drone of the display can come near it),
 //! wait there, and come in along the normal in the last two steps, so the last leg is short
-//! and meets nothing that crosses the display. Detours come next, then waiting in place and
-//! coming straight in. Positions already explored at a tick (to 0.2 m) are not explored again,
+//! and meets nothing that crosses the display. Detours come next, then the drone's step in
+//! the branch's own plan (safe, so a drone boxed in where it stands can ride it out), then
+//! waiting in place and coming straight in. Positions already explored at a tick (to 0.2 m) are not explored again,
 //! and a search expands at most [`MAX_EXPANSIONS`] states.
 
 use super::*;
@@ -233,11 +234,30 @@ impl Spicomp {
                 push(at + dir * reach, min_delay);
             }
         }
+        // Where the branch's plan has the drone next: that plan is safe, so a drone boxed in
+        // where it stands can ride it out (a dark drone inside a marching formation, every
+        // other move meeting the lit drones around it) and turn off towards the goal later.
+        if let Some((planned_at, planned_to, planned_delay)) = self.planned_step(leg, node.k)
+            && planned_at.distance(at) < 1e-3
+        {
+            push(planned_to, planned_delay.max(min_delay));
+        }
         // Waiting where it is, and the full-speed move leaving late.
         push(at, 0.0);
         let late = toward(goal, 0.5 * full);
         push(late, (step - at.distance(late) / vmax).max(min_delay));
         out
+    }
+
+    /// The drone's planned step from search step `k` on the branch: where the plan has it at
+    /// the start of the step, where at its end, and its start delay; `None` for the last
+    /// step, into the frame being planned.
+    fn planned_step(&self, leg: &Leg, k: usize) -> Option<(Vec3, Vec3, f32)> {
+        let j = leg.from_index + k + 1;
+        let next = self.plan.get(*leg.path.get(j)?)?;
+        let now = self.plan.get(leg.path[j - 1])?;
+        let i = leg.drone as usize;
+        Some((now.positions[i], next.positions[i], next.depart[i]))
     }
 
     /// The relocation that the search path ending at node `end` describes.
