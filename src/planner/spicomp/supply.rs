@@ -159,10 +159,15 @@ pub(super) struct DemandMap {
     point_weight: f32,
     weights: FxHashMap<(i32, i32), f32>,
     total: f32,
-    /// Demand the planner failed to serve (pixels left short) and demand the forecast past the
-    /// frame tree found ([`Spicomp::note_forecast`]), fading with each call.
+    /// Demand the planner failed to serve (pixels left short) and the weight of the pixels
+    /// the forecasts found ([`FORECAST_WEIGHT`] each), fading with each call.
     unserved: FxHashMap<(i32, i32), f32>,
     unserved_total: f32,
+    /// Pixels the last forecast past the frame tree found needing fresh drones
+    /// ([`Spicomp::note_forecast`]) per bin: each wants a drone of its own, until the next
+    /// forecast replaces them.
+    forecast: FxHashMap<(i32, i32), f32>,
+    forecast_total: f32,
     /// Pixels the game anticipates ([`Spicomp::anticipate`]) per bin: each wants a drone
     /// waiting of its own, until the game anticipates something else.
     anticipated: FxHashMap<(i32, i32), f32>,
@@ -176,9 +181,18 @@ pub(super) struct DemandMap {
 /// frames short at a half, 464 at 0.7; on 200–219, 226 and 204 against 245 at 0.85).
 const MAX_ANTICIPATED_SHARE: f32 = 0.7;
 
+/// How far, metres, a drone is fetched for a pixel of the forecast before the shares are
+/// served (see [`Spicomp::bind_forecast_first`]): about what it crosses in the two to three
+/// seconds the forecast sees past the frame tree, stepping out and in.
+const FORECAST_FETCH: f32 = 4.0 * BIN;
+
 /// Weight a pixel of the forecast past the frame tree adds to its bin (fading likewise; as a
 /// pixel unserved: half of it was measured too, and did no better).
 const FORECAST_WEIGHT: f32 = 4.0;
+
+/// Most of the idle hidden drones left after the anticipated pixels' claim that the pixels
+/// of the forecast past the frame tree may claim, one each.
+const MAX_FORECAST_SHARE: f32 = 0.5;
 
 /// Weight a pixel the planner could not serve adds to its bin...
 const UNSERVED_WEIGHT: f32 = 4.0;
@@ -229,20 +243,26 @@ impl DemandMap {
         self.unserved_total = self.unserved.values().sum();
     }
 
-    /// The bins with any demand, rehearsed, fading or anticipated, each once.
+    /// The bins with any demand, rehearsed, fading, forecast or anticipated, each once.
     fn bins(&self) -> impl Iterator<Item = (i32, i32)> + '_ {
+        let fading = self
+            .unserved
+            .keys()
+            .filter(|b| !self.weights.contains_key(b));
+        let forecast = self
+            .forecast
+            .keys()
+            .filter(|b| !self.weights.contains_key(b) && !self.unserved.contains_key(b));
+        let anticipated = self.anticipated.keys().filter(|b| {
+            !self.weights.contains_key(b)
+                && !self.unserved.contains_key(b)
+                && !self.forecast.contains_key(b)
+        });
         self.weights
             .keys()
-            .chain(
-                self.unserved
-                    .keys()
-                    .filter(|b| !self.weights.contains_key(b)),
-            )
-            .chain(
-                self.anticipated
-                    .keys()
-                    .filter(|b| !self.weights.contains_key(b) && !self.unserved.contains_key(b)),
-            )
+            .chain(fading)
+            .chain(forecast)
+            .chain(anticipated)
             .copied()
     }
 
@@ -255,6 +275,17 @@ impl DemandMap {
         }
         let claimed = self.anticipated_total.min(hidden * MAX_ANTICIPATED_SHARE);
         (claimed, claimed / self.anticipated_total)
+    }
+
+    /// How many of the `left` idle drones (those the anticipated pixels leave) the forecast's
+    /// pixels claim, and how many each gets (one, or fewer where they would claim more than
+    /// [`MAX_FORECAST_SHARE`] of them).
+    fn forecast_claim(&self, left: f32) -> (f32, f32) {
+        if self.forecast_total <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let claimed = self.forecast_total.min(left * MAX_FORECAST_SHARE);
+        (claimed, claimed / self.forecast_total)
     }
 }
 
@@ -372,7 +403,8 @@ fn bin_centre((a, b): (i32, i32)) -> (f32, f32) {
 impl Spicomp {
     /// Tells the planner where the game will need fresh drones (the rehearsed demand), so
     /// idle hidden drones flow there ahead of time. Each point weighs `weight` against the
-    /// pixels the planner fails to serve and those the forecast finds (4 each, fading).
+    /// pixels the planner fails to serve and those the forecast finds (4 each, fading; see
+    /// [`Spicomp::note_forecast`]).
     pub fn set_demand(&mut self, points: &[Vec3], weight: f32) {
         let (a, b) = self.lateral_axes();
         self.demand = DemandMap::new(points, weight, |p| (p.dot(a), p.dot(b)));
@@ -400,9 +432,24 @@ impl Spicomp {
     }
 
     /// Pixels needing fresh drones that the game will show past the frame tree (a forecast
-    /// along its default options): supply flows there as to pixels unserved.
+    /// along its default options): each wants an idle hidden drone in its bin, until the next
+    /// forecast replaces them (an empty list ends the want), fetched first where none is
+    /// near (see [`Spicomp::bind_forecast_first`]); each also weighs in its bin as a pixel
+    /// unserved does, fading. That weight alone gave an invaders bomb due at the display's
+    /// edge half a drone, and none was sent (debug seed 49, tick 296).
     pub fn note_forecast(&mut self, pixels: &[Vec3]) {
         self.add_fading_demand(pixels, FORECAST_WEIGHT);
+        let axes = self.lateral_axes();
+        let demand = &mut self.demand;
+        demand.forecast.clear();
+        demand.forecast_total = 0.0;
+        add_per_bin(
+            &mut demand.forecast,
+            &mut demand.forecast_total,
+            pixels,
+            axes,
+            1.0,
+        );
     }
 
     /// Where the game anticipates pixels the frame tree cannot foresee yet (see
@@ -450,7 +497,9 @@ impl Spicomp {
     /// game were in the lane at any time while the bins they were wanted in stayed bare.
     pub(super) fn take_stock(&mut self, tree: &FrameTree, root: FrameId) {
         let before = std::mem::take(&mut self.conveyor).goals;
-        let no_demand = self.demand.total() <= 0.0 && self.demand.anticipated_total <= 0.0;
+        let no_demand = self.demand.total() <= 0.0
+            && self.demand.anticipated_total <= 0.0
+            && self.demand.forecast_total <= 0.0;
         if self.params.transit.is_none() || no_demand {
             return;
         }
@@ -477,15 +526,17 @@ impl Spicomp {
         }
         let hidden = parked_drones.len() + in_lane.len();
         let (claimed, per_anticipated) = self.demand.anticipated_claim(hidden as f32);
+        let (forecast_claimed, per_forecast) = self.demand.forecast_claim(hidden as f32 - claimed);
         let total = self.demand.total();
         let share = if total > 0.0 {
-            (hidden as f32 - claimed) / total
+            (hidden as f32 - claimed - forecast_claimed) / total
         } else {
             0.0
         };
         let wanted = |bin: (i32, i32)| {
             self.demand.weight(bin) * share
                 + self.demand.anticipated.get(&bin).copied().unwrap_or(0.0) * per_anticipated
+                + self.demand.forecast.get(&bin).copied().unwrap_or(0.0) * per_forecast
         };
         let mut short = ShortBins::new(
             self.demand
@@ -546,12 +597,19 @@ impl Spicomp {
                 goals.insert(i, goal);
             }
         }
-        let unbound: Vec<u32> = in_lane
+        let mut unbound: Vec<u32> = in_lane
             .iter()
             .copied()
             .filter(|i| !goals.contains_key(i))
             .chain(leaving)
             .collect();
+        self.bind_forecast_first(
+            &mut short,
+            &mut goals,
+            &mut unbound,
+            (&plan.positions, &parked),
+            per_forecast,
+        );
         for i in unbound {
             let p = plan.positions[i as usize];
             let Some(goal) = short.nearest((p.dot(a), p.dot(b))) else {
@@ -564,6 +622,64 @@ impl Spicomp {
             goals,
             last_moves: RefCell::default(),
         };
+    }
+
+    /// Binds, for each pixel of the last forecast in a part of the sky bare of idle drones,
+    /// the drone of `unbound` nearest its bin (`per_forecast` drones a pixel, as the bin is
+    /// still short, counting those parked or bound in the bin and the eight around it): such
+    /// a pixel is a drone wanted at a known place within seconds. Bound nearest-first from
+    /// the drones' side only, the drones free to leave went to the short bins nearest them,
+    /// and an invaders bomb dropped at the display's edge met no drone within 11 m (debug
+    /// seed 51, tick 97). `stock` holds every drone's position and the drones parked per bin.
+    fn bind_forecast_first(
+        &self,
+        short: &mut ShortBins,
+        goals: &mut FxHashMap<u32, (i32, i32)>,
+        unbound: &mut Vec<u32>,
+        (positions, parked): (&[Vec3], &FxHashMap<(i32, i32), f32>),
+        per_forecast: f32,
+    ) {
+        let (a, b) = self.lateral_axes();
+        let mut bound: FxHashMap<(i32, i32), f32> = FxHashMap::default();
+        for &goal in goals.values() {
+            *bound.entry(goal).or_default() += 1.0;
+        }
+        let stocked = |bin: (i32, i32), bound: &FxHashMap<(i32, i32), f32>| -> f32 {
+            (0..=1)
+                .flat_map(|r| ring(bin, r))
+                .map(|n| {
+                    parked.get(&n).copied().unwrap_or(0.0) + bound.get(&n).copied().unwrap_or(0.0)
+                })
+                .sum()
+        };
+        let mut bins: Vec<((i32, i32), f32)> = self
+            .demand
+            .forecast
+            .iter()
+            .map(|(&bin, &pixels)| (bin, pixels * per_forecast))
+            .collect();
+        bins.sort_unstable_by_key(|&(bin, _)| bin);
+        for (bin, pixels) in bins {
+            let (u, v) = bin_centre(bin);
+            let mut wanted = pixels - stocked(bin, &bound);
+            while wanted >= 0.5 && short.wants.contains_key(&bin) {
+                let lateral = |i: u32| {
+                    let p = positions[i as usize];
+                    (p.dot(a) - u).powi(2) + (p.dot(b) - v).powi(2)
+                };
+                let Some(k) = (0..unbound.len())
+                    .filter(|&x| lateral(unbound[x]) <= FORECAST_FETCH * FORECAST_FETCH)
+                    .min_by(|&x, &y| lateral(unbound[x]).total_cmp(&lateral(unbound[y])))
+                else {
+                    break;
+                };
+                let drone = unbound.remove(k);
+                goals.insert(drone, bin);
+                *bound.entry(bin).or_default() += 1.0;
+                short.bind(bin);
+                wanted -= 1.0;
+            }
+        }
     }
 
     /// Whether a hidden drone at `p` is in the parking plane (not in the lane behind it).
@@ -1096,6 +1212,35 @@ mod tests {
             "the drone next to demand left: {goals:?}"
         );
         assert!(goals.contains_key(&2), "the drone far from demand stayed");
+    }
+
+    /// A pixel the forecast finds 13.5 m from the drones free to leave gets the one nearest
+    /// it, and a nearer bin short of its share the other. Bound nearest-first from the
+    /// drones' side only, the drone nearest the forecast's pixel went to the nearer bin.
+    #[test]
+    fn a_pixel_of_the_forecast_gets_the_drone_nearest_it_first() {
+        use crate::model::{Frame, Pixel, Rgb};
+        let frame = Frame::new(vec![Pixel::new(Vec3::new(0.0, 0.0, 60.0), Rgb::WHITE)], 1.5);
+        let tree = FrameTree::new(frame.unwrap(), 0, 0.1);
+        let parking = 3.1;
+        let (a, b) = Vec3::Y.any_orthonormal_pair();
+        let place = |bin: (i32, i32), along: f32| {
+            let (u, v) = bin_centre(bin);
+            a * (u + along) + b * v + Vec3::Y * parking
+        };
+        let (stock, share, forecast) = ((0, 0), (1, 0), (-3, 0));
+        // Drones 1 and 2 leave the stock's bin (it keeps one, drone 3); drone 1 is the
+        // nearer the forecast's bin, and the share's bin is nearer both.
+        let mut positions = vec![Vec3::new(0.0, 0.0, 60.0)];
+        positions.extend([-1.6, 0.0, 1.6].map(|along| place(stock, along)));
+        let mut planner = lane_planner(&tree, positions, parking);
+        planner.set_demand(&[place(share, 0.0)], 10.0);
+        planner.note_forecast(&[place(forecast, 0.0)]);
+        planner.take_stock(&tree, tree.root());
+        let goals = &planner.conveyor.goals;
+        assert_eq!(goals.get(&1), Some(&forecast), "{goals:?}");
+        assert_eq!(goals.get(&2), Some(&share), "{goals:?}");
+        assert!(!goals.contains_key(&3), "{goals:?}");
     }
 
     #[test]
