@@ -396,6 +396,14 @@ fn add_per_bin(
     }
 }
 
+/// How many of `pixels` fall in each bin (lateral coordinates along `a` and `b`), and how many
+/// in all.
+fn count_per_bin(pixels: &[Vec3], axes: (Vec3, Vec3)) -> (FxHashMap<(i32, i32), f32>, f32) {
+    let (mut bins, mut total) = (FxHashMap::default(), 0.0);
+    add_per_bin(&mut bins, &mut total, pixels, axes, 1.0);
+    (bins, total)
+}
+
 fn bin_centre((a, b): (i32, i32)) -> (f32, f32) {
     ((a as f32 + 0.5) * BIN, (b as f32 + 0.5) * BIN)
 }
@@ -439,34 +447,16 @@ impl Spicomp {
     /// edge half a drone, and none was sent (debug seed 49, tick 296).
     pub fn note_forecast(&mut self, pixels: &[Vec3]) {
         self.add_fading_demand(pixels, FORECAST_WEIGHT);
-        let axes = self.lateral_axes();
-        let demand = &mut self.demand;
-        demand.forecast.clear();
-        demand.forecast_total = 0.0;
-        add_per_bin(
-            &mut demand.forecast,
-            &mut demand.forecast_total,
-            pixels,
-            axes,
-            1.0,
-        );
+        (self.demand.forecast, self.demand.forecast_total) =
+            count_per_bin(pixels, self.lateral_axes());
     }
 
     /// Where the game anticipates pixels the frame tree cannot foresee yet (see
     /// [`crate::game::Game::anticipated`]): each keeps an idle hidden drone waiting in its
     /// bin, until the next call replaces them (an empty list ends the wait).
     pub fn anticipate(&mut self, pixels: &[Vec3]) {
-        let axes = self.lateral_axes();
-        let demand = &mut self.demand;
-        demand.anticipated.clear();
-        demand.anticipated_total = 0.0;
-        add_per_bin(
-            &mut demand.anticipated,
-            &mut demand.anticipated_total,
-            pixels,
-            axes,
-            1.0,
-        );
+        (self.demand.anticipated, self.demand.anticipated_total) =
+            count_per_bin(pixels, self.lateral_axes());
     }
 
     /// The demand given to [`Spicomp::set_demand`], and the weight of each point.
