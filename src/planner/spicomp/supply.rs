@@ -620,7 +620,8 @@ impl Spicomp {
     /// a pixel is a drone wanted at a known place within seconds. Bound nearest-first from
     /// the drones' side only, the drones free to leave went to the short bins nearest them,
     /// and an invaders bomb dropped at the display's edge met no drone within 11 m (debug
-    /// seed 51, tick 97). `stock` holds every drone's position and the drones parked per bin.
+    /// seed 51, tick 97). The pair after `unbound` is every drone's position and the drones
+    /// parked per bin.
     fn bind_forecast_first(
         &self,
         short: &mut ShortBins,
