@@ -8,12 +8,14 @@
 //!
 //! The display is divided into square bins; each wants a share of the idle hidden drones in
 //! proportion to its demand, and one drone for each pixel the game anticipates (a wave about
-//! to appear whole). Each call binds drones to bins: a parked drone in a bin holding more
-//! than its share is bound for the nearest bin still short once the drones already bound
-//! for it are counted; it steps back out of the parking plane into the lane behind it,
-//! crosses that lane at full speed, flies over a free place there and steps forward into the
-//! parking plane. Every move is checked against the step's other motions; a drone that cannot
-//! move safely waits, and is asked again once the others have moved.
+//! to appear whole) and for each pixel the latest forecast finds (a bomb due in three seconds;
+//! where no drone is near it, the nearest free to leave is bound for it first). Each call
+//! binds drones to bins: a parked drone in a bin holding more than its share is bound for
+//! the nearest bin still short once the drones already bound for it are counted; it steps
+//! back out of the parking plane into the lane behind it, crosses that lane at full speed,
+//! flies over a free place there and steps forward into the parking plane. Every move is
+//! checked against the step's other motions; a drone that cannot move safely waits, and is
+//! asked again once the others have moved.
 //! A bin keeps a floor of idle drones whatever its demand: three next to the hops the frame
 //! tree holds (where a sprite's next look or a shot's next spot needs them at once), one
 //! elsewhere where demand is foreseen and one in every other bin where none is (while the
