@@ -12,8 +12,8 @@
 //! wait there, and come in along the normal in the last two steps, so the last leg is short
 //! and meets nothing that crosses the display. Detours come next, then the drone's step in
 //! the branch's own plan (safe, so a drone boxed in where it stands can ride it out), then
-//! waiting in place and coming straight in. Positions already explored at a tick (to 0.2 m) are not explored again,
-//! and a search expands at most [`MAX_EXPANSIONS`] states.
+//! waiting in place and coming straight in. Positions already explored at a tick (to 0.2 m)
+//! are not explored again, and a search expands at most [`MAX_EXPANSIONS`] states.
 
 use super::*;
 

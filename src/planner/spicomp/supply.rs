@@ -272,23 +272,25 @@ impl DemandMap {
     /// each anticipated pixel gets (one, or fewer where they would claim more than
     /// [`MAX_ANTICIPATED_SHARE`] of the drones).
     fn anticipated_claim(&self, hidden: f32) -> (f32, f32) {
-        if self.anticipated_total <= 0.0 {
-            return (0.0, 0.0);
-        }
-        let claimed = self.anticipated_total.min(hidden * MAX_ANTICIPATED_SHARE);
-        (claimed, claimed / self.anticipated_total)
+        claim(self.anticipated_total, hidden * MAX_ANTICIPATED_SHARE)
     }
 
     /// How many of the `left` idle drones (those the anticipated pixels leave) the forecast's
     /// pixels claim, and how many each gets (one, or fewer where they would claim more than
     /// [`MAX_FORECAST_SHARE`] of them).
     fn forecast_claim(&self, left: f32) -> (f32, f32) {
-        if self.forecast_total <= 0.0 {
-            return (0.0, 0.0);
-        }
-        let claimed = self.forecast_total.min(left * MAX_FORECAST_SHARE);
-        (claimed, claimed / self.forecast_total)
+        claim(self.forecast_total, left * MAX_FORECAST_SHARE)
     }
+}
+
+/// How many drones `pixels` wanting one each claim when at most `most` may go to them, and how
+/// many each gets.
+fn claim(pixels: f32, most: f32) -> (f32, f32) {
+    if pixels <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let claimed = pixels.min(most);
+    (claimed, claimed / pixels)
 }
 
 /// A set of bins: some bins and those within a radius of each (the eight around each at 1),
@@ -660,9 +662,12 @@ impl Spicomp {
                     let p = positions[i as usize];
                     (p.dot(a) - u).powi(2) + (p.dot(b) - v).powi(2)
                 };
-                let Some(k) = (0..unbound.len())
-                    .filter(|&x| lateral(unbound[x]) <= FORECAST_FETCH * FORECAST_FETCH)
-                    .min_by(|&x, &y| lateral(unbound[x]).total_cmp(&lateral(unbound[y])))
+                let Some((_, k)) = unbound
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &i)| (lateral(i), k))
+                    .filter(|&(d, _)| d <= FORECAST_FETCH * FORECAST_FETCH)
+                    .min_by(|x, y| x.0.total_cmp(&y.0))
                 else {
                     break;
                 };
