@@ -642,6 +642,23 @@ fn a_relocation_boxed_in_a_marching_formation_rides_its_plan_out() {
     assert_only_reported_breaches(&engine);
 }
 
+/// An invaders bomb dropped at the display's edge with no drone near falls dark at first; the
+/// drone sent for it meets it on its way down. Sent to where the bomb was each tick, the
+/// drone 11 m off fell in behind it at nearly the bomb's speed, and frames 172–187 all went
+/// short of the bomb.
+#[test]
+fn a_falling_bomb_left_dark_is_met_on_its_way_down() {
+    use swarmcade::controller::{Driver, run_headless};
+    let mut engine = budgeted_engine("invaders", 51, |_| {});
+    run_headless(&mut engine, &mut Driver::Autoplay(51), 190, |_, _| {});
+    let short = &engine.stats().short_frames;
+    assert!(
+        !short.iter().any(|&(tick, _)| (175..=187).contains(&tick)),
+        "frames short (tick, missing): {short:?}"
+    );
+    assert_only_reported_breaches(&engine);
+}
+
 /// The jumper's platforms scroll in at the right edge and free their drones at the left: the
 /// conveyor must carry the stock across, and a floor of one idle drone in every bin of the sky
 /// held it in place instead, far from any demand (here frames 286–294 went short of a

@@ -4,6 +4,7 @@
 
 use super::pathfind::Leg;
 use super::*;
+use crate::model::Frame;
 
 /// Candidate drones per pixel whose relocation is searched step by step when every fixed path
 /// is blocked (the search costs up to a few hundred conflict queries; the fixed paths a few
@@ -160,6 +161,9 @@ impl Spicomp {
     /// frames after find it next to the pixel. Left where it stood, that drone was a step
     /// later for the pixel at every tick: each new frame, planned a second ahead, needed it
     /// a little sooner than it could arrive, and the pixel stayed missing frame after frame.
+    /// A moving pixel is met on its way (see [`Course::meeting`]), not chased: sent where an
+    /// invaders bomb was, a drone 11 m off fell in behind it at nearly the bomb's speed, and
+    /// the bomb fell its whole way dark (debug seed 51, ticks 172–187).
     /// Returns how many pixels got a drone on its way.
     pub(super) fn dispatch_late(
         &mut self,
@@ -182,19 +186,26 @@ impl Spicomp {
             .positions
             .clone();
         let free = self.free_states(path, &times, &earliest, draft, t_frame);
+        let picture = PictureBox::of(&tree.node(frame).frame);
         let mut sent = 0;
         for &p in pixels.iter().take(MAX_LATE_PIXELS) {
-            let q = tree.node(frame).frame.pixels()[p].position;
-            // The drones that could be there first, by a straight flight.
-            let mut first: Vec<(f64, u32)> = free
+            let course = Course {
+                at: tree.node(frame).frame.pixels()[p].position,
+                velocity: track_velocity(tree, frame, p, self.step),
+                time: t_frame,
+            };
+            // The drones that could be there first, each by a straight flight to where it
+            // would meet the pixel.
+            let mut first: Vec<(Meeting, u32)> = free
                 .iter()
                 .filter(|&&(i, _, _)| draft.may_relocate(i as usize, &parent_positions))
-                .map(|&(i, at, ready)| (ready + at.distance(q) as f64 / vmax, i))
-                .filter(|&(arrival, _)| arrival <= latest)
+                .map(|&(i, at, ready)| (course.meeting(at, ready, vmax, self.step, &picture), i))
+                .filter(|(meeting, _)| meeting.arrival <= latest)
                 .collect();
-            first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            'drones: for &(arrival, i) in first.iter().take(LATE_CANDIDATES) {
-                let on_time = self.leg_from_earliest(tree, frame, path, &times, &earliest, i, q);
+            first.sort_by(|(a, i), (b, k)| a.arrival.total_cmp(&b.arrival).then(i.cmp(k)));
+            'drones: for &(Meeting { target, arrival }, i) in first.iter().take(LATE_CANDIDATES) {
+                let on_time =
+                    self.leg_from_earliest(tree, frame, path, &times, &earliest, i, target);
                 let (j, start) = (on_time.from_index, on_time.start);
                 let soonest = self.next_tick(times[0], arrival).max(t_frame + self.step);
                 // The straight flight is the least a path takes; one through the transit
@@ -405,6 +416,110 @@ fn reachable_from(
         .collect()
 }
 
+/// A pixel's straight course as its track in the frame tree shows it: where it is at the
+/// frame's time and how fast it moves on.
+struct Course {
+    at: Vec3,
+    /// Metres a second (zero for a pixel no track carries in).
+    velocity: Vec3,
+    time: f64,
+}
+
+/// Where a drone sent for a pixel goes, and when it gets there by a straight flight.
+#[derive(Clone, Copy, Debug)]
+struct Meeting {
+    target: Vec3,
+    arrival: f64,
+}
+
+impl Course {
+    /// Where a drone free at `from` from time `ready` meets the pixel, flying straight at
+    /// `speed`: at the first tick after the frame (within [`MAX_LATE_TICKS`] of it, `step`
+    /// apart) at which the pixel, moving on, stands where the drone can be by then inside
+    /// `picture`. A pixel standing still, and one the drone cannot meet so, is flown to where
+    /// it is at the frame.
+    fn meeting(
+        &self,
+        from: Vec3,
+        ready: f64,
+        speed: f64,
+        step: f64,
+        picture: &PictureBox,
+    ) -> Meeting {
+        let arrival_at = |target: Vec3| ready + from.distance(target) as f64 / speed;
+        if self.velocity != Vec3::ZERO {
+            for k in 1..=MAX_LATE_TICKS {
+                let after = k as f64 * step;
+                let target = self.at + self.velocity * after as f32;
+                if !picture.contains(target) {
+                    break;
+                }
+                let arrival = arrival_at(target);
+                if arrival <= self.time + after {
+                    return Meeting { target, arrival };
+                }
+            }
+        }
+        Meeting {
+            target: self.at,
+            arrival: arrival_at(self.at),
+        }
+    }
+}
+
+/// The velocity, metres a second, of pixel `p` of `frame` on a steady course: its track from
+/// the parent, where the parent's pixel came the same way from the grandparent's (zero
+/// otherwise: a pixel no track carries in, one that has just started or stopped, or a
+/// marching sprite's pixel, which steps and then stands).
+fn track_velocity(tree: &FrameTree, frame: FrameId, p: usize, step: f64) -> Vec3 {
+    let position = |f: FrameId, k: usize| tree.node(f).frame.pixels()[k].position;
+    let Some((parent, from)) = track_back(tree, frame, p) else {
+        return Vec3::ZERO;
+    };
+    let Some((grandparent, before)) = track_back(tree, parent, from) else {
+        return Vec3::ZERO;
+    };
+    let moved = position(frame, p) - position(parent, from);
+    let moved_before = position(parent, from) - position(grandparent, before);
+    if moved == Vec3::ZERO || moved.distance(moved_before) > STEADY_TOLERANCE * moved.length() {
+        return Vec3::ZERO;
+    }
+    moved / step as f32
+}
+
+/// The frame before `frame` and the pixel of it that pixel `p` of `frame` is tracked from.
+fn track_back(tree: &FrameTree, frame: FrameId, p: usize) -> Option<(FrameId, usize)> {
+    let node = tree.node(frame);
+    let parent = node.parent()?;
+    let w = node.tracking.iter().find(|w| w.end as usize == p)?;
+    Some((parent, w.start as usize))
+}
+
+/// How far a pixel's move may differ from its move the tick before, as a share of it, for its
+/// course to count as steady.
+const STEADY_TOLERANCE: f32 = 0.1;
+
+/// The box a frame's pixels span: a pixel on its course is met only inside the picture (a
+/// bomb's course goes on under the ground it explodes on).
+struct PictureBox {
+    min: Vec3,
+    max: Vec3,
+}
+
+impl PictureBox {
+    fn of(frame: &Frame) -> PictureBox {
+        let positions = frame.pixels().iter().map(|p| p.position);
+        PictureBox {
+            min: positions.clone().fold(Vec3::INFINITY, Vec3::min),
+            max: positions.fold(Vec3::NEG_INFINITY, Vec3::max),
+        }
+    }
+
+    fn contains(&self, p: Vec3) -> bool {
+        p.cmpge(self.min - 1e-3).all() && p.cmple(self.max + 1e-3).all()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -438,6 +553,61 @@ mod tests {
         assert!(
             indexed.iter().any(|found| found.len() > 1),
             "some targets have several drones in reach"
+        );
+    }
+
+    /// A bomb falling at 7.4 m/s, 11 m from the nearest drone at the frame's time: chased, the
+    /// drone would arrive late where the bomb was; met on its way, it is there first, and the
+    /// meeting point is on the bomb's course inside the picture. A pixel standing still is
+    /// flown to where it stands.
+    #[test]
+    fn a_moving_pixel_is_met_on_its_course_and_a_still_one_where_it_stands() {
+        let picture = PictureBox {
+            min: Vec3::new(-40.0, 0.0, 5.0),
+            max: Vec3::new(40.0, 0.0, 60.0),
+        };
+        let from = Vec3::new(-30.0, 4.0, 30.0);
+        let bomb = Course {
+            at: Vec3::new(-37.0, 0.0, 38.0),
+            velocity: Vec3::new(0.0, 0.0, -7.4),
+            time: 1.2,
+        };
+        let (speed, step) = (8.0, 0.1);
+        assert!(
+            0.0 + from.distance(bomb.at) as f64 / speed > bomb.time,
+            "chasing is late"
+        );
+        let Meeting { target, arrival } = bomb.meeting(from, 0.0, speed, step, &picture);
+        let after = (bomb.at.z - target.z) as f64 / 7.4;
+        assert!(
+            after > 0.05 && after <= MAX_LATE_TICKS as f64 * step,
+            "met {after} s on"
+        );
+        assert!(
+            (target.x - bomb.at.x).abs() < 1e-4,
+            "on the course: {target}"
+        );
+        assert!(
+            arrival <= bomb.time + after + 1e-9,
+            "there at {arrival}, the bomb at {}",
+            bomb.time + after
+        );
+        let still = Course {
+            velocity: Vec3::ZERO,
+            ..bomb
+        };
+        assert_eq!(
+            still.meeting(from, 0.0, speed, step, &picture).target,
+            still.at
+        );
+        let under_ground = PictureBox {
+            min: Vec3::new(-40.0, 0.0, 37.5),
+            ..picture
+        };
+        assert_eq!(
+            bomb.meeting(from, 0.0, speed, step, &under_ground).target,
+            bomb.at,
+            "no meeting outside the picture"
         );
     }
 }
