@@ -191,7 +191,7 @@ impl Spicomp {
         for &p in pixels.iter().take(MAX_LATE_PIXELS) {
             let course = Course {
                 at: tree.node(frame).frame.pixels()[p].position,
-                velocity: track_velocity(tree, frame, p, self.step),
+                velocity: track_velocity(tree, frame, p),
                 time: t_frame,
             };
             // The drones that could be there first, each by a straight flight to where it
@@ -203,16 +203,25 @@ impl Spicomp {
                 .filter(|(meeting, _)| meeting.arrival <= latest)
                 .collect();
             first.sort_by(|(a, i), (b, k)| a.arrival.total_cmp(&b.arrival).then(i.cmp(k)));
-            'drones: for &(Meeting { target, arrival }, i) in first.iter().take(LATE_CANDIDATES) {
+            'drones: for &(meeting, i) in first.iter().take(LATE_CANDIDATES) {
+                let Meeting {
+                    target,
+                    arrival,
+                    pixel_there,
+                } = meeting;
                 let on_time =
                     self.leg_from_earliest(tree, frame, path, &times, &earliest, i, target);
                 let (j, start) = (on_time.from_index, on_time.start);
                 let soonest = self.next_tick(times[0], arrival).max(t_frame + self.step);
                 // The straight flight is the least a path takes; one through the transit
-                // plane takes a few ticks more.
+                // plane takes a few ticks more (but none after a moving pixel has passed).
                 for extra in 0..3 {
+                    let arrive_by = soonest + extra as f64 * self.step;
+                    if arrive_by > pixel_there + 1e-6 {
+                        break;
+                    }
                     let leg = Leg {
-                        arrive_by: soonest + extra as f64 * self.step,
+                        arrive_by,
                         ..on_time
                     };
                     let mut blocker = None;
@@ -420,7 +429,7 @@ fn reachable_from(
 /// frame's time and how fast it moves on.
 struct Course {
     at: Vec3,
-    /// Metres a second (zero for a pixel no track carries in).
+    /// Metres a second (zero for a pixel not on a steady course, see [`track_velocity`]).
     velocity: Vec3,
     time: f64,
 }
@@ -430,14 +439,17 @@ struct Course {
 struct Meeting {
     target: Vec3,
     arrival: f64,
+    /// When a moving pixel gets to `target` (infinite for one standing still, or where the
+    /// drone can only chase it): the drone must be there by then.
+    pixel_there: f64,
 }
 
 impl Course {
-    /// Where a drone free at `from` from time `ready` meets the pixel, flying straight at
-    /// `speed`: at the first tick after the frame (within [`MAX_LATE_TICKS`] of it, `step`
-    /// apart) at which the pixel, moving on, stands where the drone can be by then inside
-    /// `picture`. A pixel standing still, and one the drone cannot meet so, is flown to where
-    /// it is at the frame.
+    /// Where a drone free at `from` from time `ready`, flying straight at `speed`, meets the
+    /// pixel: the first of the [`MAX_LATE_TICKS`] ticks after the frame (`step` apart) at
+    /// which the drone can be where the pixel will be, looking no farther than the course
+    /// stays inside `picture`. A pixel standing still, and one the drone cannot meet so, is
+    /// flown to where it is at the frame.
     fn meeting(
         &self,
         from: Vec3,
@@ -456,35 +468,49 @@ impl Course {
                 }
                 let arrival = arrival_at(target);
                 if arrival <= self.time + after {
-                    return Meeting { target, arrival };
+                    return Meeting {
+                        target,
+                        arrival,
+                        pixel_there: self.time + after,
+                    };
                 }
             }
         }
         Meeting {
             target: self.at,
             arrival: arrival_at(self.at),
+            pixel_there: f64::INFINITY,
         }
     }
 }
 
 /// The velocity, metres a second, of pixel `p` of `frame` on a steady course: its track from
-/// the parent, where the parent's pixel came the same way from the grandparent's (zero
-/// otherwise: a pixel no track carries in, one that has just started or stopped, or a
-/// marching sprite's pixel, which steps and then stands).
-fn track_velocity(tree: &FrameTree, frame: FrameId, p: usize, step: f64) -> Vec3 {
+/// the parent, where the parent's pixel came the same way from the grandparent's or was new
+/// there (a shot just fired). Zero otherwise: a pixel no track carries in, one that has just
+/// started or stopped, or a marching sprite's pixel, which steps and then stands.
+fn track_velocity(tree: &FrameTree, frame: FrameId, p: usize) -> Vec3 {
     let position = |f: FrameId, k: usize| tree.node(f).frame.pixels()[k].position;
     let Some((parent, from)) = track_back(tree, frame, p) else {
         return Vec3::ZERO;
     };
-    let Some((grandparent, before)) = track_back(tree, parent, from) else {
-        return Vec3::ZERO;
-    };
     let moved = position(frame, p) - position(parent, from);
-    let moved_before = position(parent, from) - position(grandparent, before);
-    if moved == Vec3::ZERO || moved.distance(moved_before) > STEADY_TOLERANCE * moved.length() {
+    if moved == Vec3::ZERO {
         return Vec3::ZERO;
     }
-    moved / step as f32
+    let steady = match track_back(tree, parent, from) {
+        Some((grandparent, before)) => {
+            let moved_before = position(parent, from) - position(grandparent, before);
+            moved.distance(moved_before) <= STEADY_TOLERANCE * moved.length()
+        }
+        // New in the parent, but only where the parent has a parent of its own (the root's
+        // pixels have no past to tell).
+        None => tree.node(parent).parent().is_some(),
+    };
+    if steady {
+        moved / (tree.time(frame) - tree.time(parent)) as f32
+    } else {
+        Vec3::ZERO
+    }
 }
 
 /// The frame before `frame` and the pixel of it that pixel `p` of `frame` is tracked from.
@@ -574,31 +600,39 @@ mod tests {
         };
         let (speed, step) = (8.0, 0.1);
         assert!(
-            0.0 + from.distance(bomb.at) as f64 / speed > bomb.time,
+            from.distance(bomb.at) as f64 / speed > bomb.time,
             "chasing is late"
         );
-        let Meeting { target, arrival } = bomb.meeting(from, 0.0, speed, step, &picture);
-        let after = (bomb.at.z - target.z) as f64 / 7.4;
+        let Meeting {
+            target,
+            arrival,
+            pixel_there,
+        } = bomb.meeting(from, 0.0, speed, step, &picture);
+        let ticks_on = ((pixel_there - bomb.time) / step).round();
         assert!(
-            after > 0.05 && after <= MAX_LATE_TICKS as f64 * step,
-            "met {after} s on"
+            (1.0..=MAX_LATE_TICKS as f64).contains(&ticks_on),
+            "met {ticks_on} ticks on"
         );
+        let course_at = |k: f64| bomb.at + bomb.velocity * (k * step) as f32;
         assert!(
-            (target.x - bomb.at.x).abs() < 1e-4,
+            target.distance(course_at(ticks_on)) < 1e-4,
             "on the course: {target}"
         );
         assert!(
-            arrival <= bomb.time + after + 1e-9,
-            "there at {arrival}, the bomb at {}",
-            bomb.time + after
+            arrival <= pixel_there,
+            "there at {arrival}, the bomb at {pixel_there}"
         );
+        let too_late = |k: f64| from.distance(course_at(k)) as f64 / speed > bomb.time + k * step;
+        assert!(too_late(ticks_on - 1.0), "the first tick it can be met at");
         let still = Course {
             velocity: Vec3::ZERO,
             ..bomb
         };
-        assert_eq!(
-            still.meeting(from, 0.0, speed, step, &picture).target,
-            still.at
+        let standing = still.meeting(from, 0.0, speed, step, &picture);
+        assert_eq!(standing.target, still.at);
+        assert!(
+            standing.pixel_there.is_infinite(),
+            "a still pixel waits for its drone"
         );
         let under_ground = PictureBox {
             min: Vec3::new(-40.0, 0.0, 37.5),
@@ -608,6 +642,78 @@ mod tests {
             bomb.meeting(from, 0.0, speed, step, &under_ground).target,
             bomb.at,
             "no meeting outside the picture"
+        );
+    }
+
+    /// A dot falling a metre a tick is on a steady course from its third frame, and at once
+    /// from its second where it was new in the first; a marching sprite's pixel, stepping
+    /// after a tick standing, is not; nor is a pixel no track carries in.
+    #[test]
+    fn a_pixel_is_on_a_steady_course_only_where_it_kept_its_move() {
+        use crate::model::{Pixel, Rgb, TrackedPixel};
+        let frame = |zs: &[f32]| {
+            let pixels = zs
+                .iter()
+                .enumerate()
+                .map(|(i, &z)| Pixel::new(Vec3::new(10.0 * i as f32, 0.0, z), Rgb::new(255, 0, 0)))
+                .collect();
+            Frame::new(pixels, 1.5).expect("a valid frame")
+        };
+        let tracked = |pairs: &[(u32, u32)]| -> Vec<TrackedPixel> {
+            pairs
+                .iter()
+                .map(|&(start, end)| TrackedPixel { start, end })
+                .collect()
+        };
+        // Pixel 0 falls from the start, pixel 1 stands a tick and then steps; a new dot (pixel
+        // 2) appears in the second frame and falls on.
+        let mut tree = FrameTree::new(frame(&[30.0, 30.0]), 0, 0.1);
+        let first = tree.root();
+        let second = tree
+            .add_child(
+                first,
+                frame(&[29.0, 30.0, 20.0]),
+                tracked(&[(0, 0), (1, 1)]),
+            )
+            .unwrap();
+        let third = tree
+            .add_child(
+                second,
+                frame(&[28.0, 29.0, 19.0]),
+                tracked(&[(0, 0), (1, 1), (2, 2)]),
+            )
+            .unwrap();
+        let fourth = tree
+            .add_child(
+                third,
+                frame(&[27.0, 28.0, 18.0, 5.0]),
+                tracked(&[(0, 0), (1, 1), (2, 2)]),
+            )
+            .unwrap();
+        let falling = Vec3::new(0.0, 0.0, -10.0);
+        assert_eq!(
+            track_velocity(&tree, second, 0),
+            Vec3::ZERO,
+            "the root has no past"
+        );
+        assert!(track_velocity(&tree, third, 0).distance(falling) < 1e-3);
+        assert_eq!(
+            track_velocity(&tree, third, 1),
+            Vec3::ZERO,
+            "it stood, then stepped"
+        );
+        assert!(
+            track_velocity(&tree, fourth, 1).distance(falling) < 1e-3,
+            "stepped twice"
+        );
+        assert!(
+            track_velocity(&tree, third, 2).distance(falling) < 1e-3,
+            "new, then falling"
+        );
+        assert_eq!(
+            track_velocity(&tree, fourth, 3),
+            Vec3::ZERO,
+            "no track carries it in"
         );
     }
 }
