@@ -631,15 +631,7 @@ fn a_boxed_in_idle_drone_finds_the_gap_between_its_neighbours() {
 /// went short of two pixels without it.
 #[test]
 fn a_relocation_boxed_in_a_marching_formation_rides_its_plan_out() {
-    use swarmcade::controller::{Driver, run_headless};
-    let mut engine = budgeted_engine("invaders", 41, |_| {});
-    run_headless(&mut engine, &mut Driver::Autoplay(41), 441, |_, _| {});
-    let short = &engine.stats().short_frames;
-    assert!(
-        !short.iter().any(|&(tick, _)| (438..=440).contains(&tick)),
-        "frames short (tick, missing): {short:?}"
-    );
-    assert_only_reported_breaches(&engine);
+    assert_none_short_during("invaders", 41, 441, 438..=440);
 }
 
 /// An invaders bomb dropped at the display's edge with no drone near falls dark at first; the
@@ -648,15 +640,7 @@ fn a_relocation_boxed_in_a_marching_formation_rides_its_plan_out() {
 /// short of the bomb.
 #[test]
 fn a_falling_bomb_left_dark_is_met_on_its_way_down() {
-    use swarmcade::controller::{Driver, run_headless};
-    let mut engine = budgeted_engine("invaders", 51, |_| {});
-    run_headless(&mut engine, &mut Driver::Autoplay(51), 190, |_, _| {});
-    let short = &engine.stats().short_frames;
-    assert!(
-        !short.iter().any(|&(tick, _)| (175..=187).contains(&tick)),
-        "frames short (tick, missing): {short:?}"
-    );
-    assert_only_reported_breaches(&engine);
+    assert_none_short_during("invaders", 51, 190, 175..=187);
 }
 
 /// The jumper's platforms scroll in at the right edge and free their drones at the left: the
@@ -672,11 +656,25 @@ fn the_jumpers_stock_flows_to_where_the_platforms_come_in() {
 /// Flies `game` as `run GAME --autoplay SEED --seed SEED --ticks TICKS` does and checks that no
 /// frame went short and the flight is clean.
 fn assert_flies_whole(game: &str, seed: u64, ticks: u64) {
+    assert_none_short_during(game, seed, ticks, 0..=u64::MAX);
+}
+
+/// Flies `game` as `run GAME --autoplay SEED --seed SEED --ticks TICKS` does and checks that no
+/// frame of the ticks `during` went short and the flight is clean.
+fn assert_none_short_during(
+    game: &str,
+    seed: u64,
+    ticks: u64,
+    during: std::ops::RangeInclusive<u64>,
+) {
     use swarmcade::controller::{Driver, run_headless};
     let mut engine = budgeted_engine(game, seed, |_| {});
     run_headless(&mut engine, &mut Driver::Autoplay(seed), ticks, |_, _| {});
     let short = &engine.stats().short_frames;
-    assert!(short.is_empty(), "frames short (tick, missing): {short:?}");
+    assert!(
+        !short.iter().any(|(tick, _)| during.contains(tick)),
+        "frames short (tick, missing): {short:?}"
+    );
     assert_only_reported_breaches(&engine);
 }
 

@@ -1135,6 +1135,26 @@ mod tests {
         Spicomp::new(tree, root, Limits::default(), params)
     }
 
+    /// The parking plane of the stock-taking tests (see [`lane_planner`]).
+    const STOCK_PARKING: f32 = 3.1;
+    /// Their one pixel, drone 0's, far above the parked drones.
+    const HIGH_PIXEL: Vec3 = Vec3::new(0.0, 0.0, 60.0);
+
+    /// A tree of one frame, [`HIGH_PIXEL`] alone.
+    fn one_pixel_tree() -> FrameTree {
+        use crate::model::{Frame, Pixel, Rgb};
+        let frame = Frame::new(vec![Pixel::new(HIGH_PIXEL, Rgb::WHITE)], 1.5);
+        FrameTree::new(frame.expect("a valid frame"), 0, 0.1)
+    }
+
+    /// A place in the parking plane `along` metres from the centre of `bin` along the first
+    /// lateral axis (the lane planner's: its display normal is Y).
+    fn parked_in(bin: (i32, i32), along: f32) -> Vec3 {
+        let (a, b) = Vec3::Y.any_orthonormal_pair();
+        let (u, v) = bin_centre(bin);
+        a * (u + along) + b * v + Vec3::Y * STOCK_PARKING
+    }
+
     /// Two drones meeting head-on in the lane, each bound for a bin behind the other, pass
     /// each other: with only the small sidesteps each stood in the other's way for good.
     #[test]
@@ -1186,21 +1206,13 @@ mod tests {
     /// explosion there needs it within reach), and one far from any demand goes.
     #[test]
     fn a_bin_next_to_demand_keeps_its_drone_while_a_wave_is_anticipated() {
-        use crate::model::{Frame, Pixel, Rgb};
-        let frame = Frame::new(vec![Pixel::new(Vec3::new(0.0, 0.0, 60.0), Rgb::WHITE)], 1.5);
-        let tree = FrameTree::new(frame.unwrap(), 0, 0.1);
-        let parking = 3.1;
-        // The lane planner's lateral axes: its display normal is Y.
-        let (a, b) = Vec3::Y.any_orthonormal_pair();
-        let place = |bin: (i32, i32)| {
-            let (u, v) = bin_centre(bin);
-            a * u + b * v + Vec3::Y * parking
-        };
+        let tree = one_pixel_tree();
+        let place = |bin: (i32, i32)| parked_in(bin, 0.0);
         let demand = (0, 0);
         let (next_to_demand, far, wave) = ((1, 0), (3, 0), (-6, 0));
-        let positions = vec![Vec3::new(0.0, 0.0, 60.0), place(next_to_demand), place(far)];
-        let mut planner = lane_planner(&tree, positions, parking);
-        assert_eq!(planner.lateral_axes(), (a, b));
+        let positions = vec![HIGH_PIXEL, place(next_to_demand), place(far)];
+        let mut planner = lane_planner(&tree, positions, STOCK_PARKING);
+        assert_eq!(planner.lateral_axes(), Vec3::Y.any_orthonormal_pair());
         planner.set_demand(&[place(demand)], 1.0);
         planner.anticipate(&[place(wave)]);
         planner.take_stock(&tree, tree.root());
@@ -1217,23 +1229,15 @@ mod tests {
     /// drones' side only, the drone nearest the forecast's pixel went to the nearer bin.
     #[test]
     fn a_pixel_of_the_forecast_gets_the_drone_nearest_it_first() {
-        use crate::model::{Frame, Pixel, Rgb};
-        let frame = Frame::new(vec![Pixel::new(Vec3::new(0.0, 0.0, 60.0), Rgb::WHITE)], 1.5);
-        let tree = FrameTree::new(frame.unwrap(), 0, 0.1);
-        let parking = 3.1;
-        let (a, b) = Vec3::Y.any_orthonormal_pair();
-        let place = |bin: (i32, i32), along: f32| {
-            let (u, v) = bin_centre(bin);
-            a * (u + along) + b * v + Vec3::Y * parking
-        };
+        let tree = one_pixel_tree();
         let (stock, share, forecast) = ((0, 0), (1, 0), (-3, 0));
         // Drones 1 and 2 leave the stock's bin (it keeps one, drone 3); drone 1 is the
         // nearer the forecast's bin, and the share's bin is nearer both.
-        let mut positions = vec![Vec3::new(0.0, 0.0, 60.0)];
-        positions.extend([-1.6, 0.0, 1.6].map(|along| place(stock, along)));
-        let mut planner = lane_planner(&tree, positions, parking);
-        planner.set_demand(&[place(share, 0.0)], 10.0);
-        planner.note_forecast(&[place(forecast, 0.0)]);
+        let mut positions = vec![HIGH_PIXEL];
+        positions.extend([-1.6, 0.0, 1.6].map(|along| parked_in(stock, along)));
+        let mut planner = lane_planner(&tree, positions, STOCK_PARKING);
+        planner.set_demand(&[parked_in(share, 0.0)], 10.0);
+        planner.note_forecast(&[parked_in(forecast, 0.0)]);
         planner.take_stock(&tree, tree.root());
         let goals = &planner.conveyor.goals;
         assert_eq!(goals.get(&1), Some(&forecast), "{goals:?}");
