@@ -347,7 +347,7 @@ fn csv_row(fields: &[String]) -> String {
     row
 }
 
-const RUN_HEADER: [&str; 23] = [
+const RUN_HEADER: [&str; 24] = [
     "experiment",
     "x",
     "variant",
@@ -366,6 +366,7 @@ const RUN_HEADER: [&str; 23] = [
     "error_ticks",
     "slow_ticks",
     "short_ticks",
+    "short_reachable_ticks",
     "paused_ticks",
     "refused_steps",
     "max_tree_frames",
@@ -402,6 +403,7 @@ fn run_row(experiment: &str, x: f64, variant: &str, seed: u64, buffer: u32, o: &
         o.errors.to_string(),
         o.slow.to_string(),
         o.short.to_string(),
+        o.short_reachable.to_string(),
         o.paused.to_string(),
         o.refused.to_string(),
         o.max_tree_frames.to_string(),

@@ -517,6 +517,9 @@ pub struct TickReport {
     /// Frames the replan planned short of pixels their parent showed (see
     /// [`crate::planner::Spicomp::shortfalls`]).
     pub frames_planned_short: u32,
+    /// Of those, the frames short of a pixel some drone could have reached in time (see
+    /// [`crate::planner::Spicomp::reachable_shortfalls`]).
+    pub frames_short_reachable: u32,
 }
 
 /// Running figures over a whole game.
@@ -1800,7 +1803,7 @@ impl Engine {
     /// Replans the unplanned frames within the tick budget.
     fn replan(&mut self, paused: bool) -> TickReport {
         let start = Instant::now();
-        let mut frames_planned_short = 0;
+        let (mut frames_planned_short, mut frames_short_reachable) = (0, 0);
         let result = if self.forced_failures > 0 {
             self.forced_failures -= 1;
             self.last_failure = Some("forced");
@@ -1812,6 +1815,7 @@ impl Engine {
             }
             let result = self.planner.plan(&self.tree);
             frames_planned_short = self.planner.shortfalls();
+            frames_short_reachable = self.planner.reachable_shortfalls();
             self.last_failure = result.as_ref().err().map(PlanError::kind);
             self.last_replan_out_of_budget = result.as_ref().is_err_and(PlanError::is_budget_spent);
             if let Err(e) = &result
@@ -1837,6 +1841,7 @@ impl Engine {
             hidden_drones: self.planner.drone_count() - root_pixels,
             error: result.err(),
             frames_planned_short,
+            frames_short_reachable,
         }
     }
 }

@@ -351,7 +351,8 @@ fn a_pixel_let_go_short_stays_short_only_until_a_drone_can_reach_it() {
 }
 
 /// A live show lets a frame go short at once of a pixel no drone could reach by its time even
-/// flying straight (`short_when_unreachable`): the call succeeds, counts the frame short, and
+/// flying straight (`short_when_unreachable`): the call succeeds, counts the frame short (of no
+/// pixel a drone could have reached), and
 /// the frames after it are planned, the dot shown as soon as a drone can be there and for good
 /// after; the flight's only breaches are the dot's frames unshown. Without it the same tree is
 /// an error naming the frame, and nothing below it is planned.
@@ -379,6 +380,11 @@ fn a_frame_no_drone_can_make_whole_goes_short_at_once_in_a_live_show() {
     live.plan(&tree)
         .expect("the frame goes short, the rest is planned");
     assert!(live.shortfalls() >= 1, "the short frame is counted");
+    assert_eq!(
+        live.reachable_shortfalls(),
+        0,
+        "short only of a pixel no drone could reach"
+    );
     let path = tree.path_from_root(leaf);
     let shown: Vec<bool> = path[1..]
         .iter()
@@ -786,6 +792,11 @@ fn a_frame_that_failed_once_is_planned_short_at_its_next_attempt_in_a_live_show(
     assert!(report.backtracks >= 1, "it failed once first: {report:?}");
     assert_eq!(live.unplanned(&tree), 0);
     assert_eq!(live.shortfalls(), 1);
+    assert_eq!(
+        live.reachable_shortfalls(),
+        1,
+        "short of a pixel a drone could have reached"
+    );
     let path = tree.path_from_root(leaf);
     let shown: Vec<bool> = path[DOT_AT_TICK as usize..]
         .iter()

@@ -64,6 +64,9 @@ pub struct Outcome {
     pub failed: usize,
     /// Ticks whose replan planned a frame short of pixels its parent showed.
     pub short: usize,
+    /// Of those, ticks with a frame short of a pixel some drone could have reached in time
+    /// (the others were short only of pixels no drone could reach).
+    pub short_reachable: usize,
     /// Ticks whose replan returned an error (out of budget included).
     pub errors: usize,
     /// Ticks whose replan took longer than the step.
@@ -207,6 +210,9 @@ fn play_inner(setup: &Setup) -> Outcome {
         }
         if tick.frames_planned_short > 0 {
             outcome.short += 1;
+        }
+        if tick.frames_short_reachable > 0 {
+            outcome.short_reachable += 1;
         }
         if slow || tick.error.is_some() || tick.frames_planned_short > 0 {
             outcome.failed += 1;

@@ -261,6 +261,9 @@ pub struct Spicomp {
     conveyor: supply::Conveyor,
     /// Frames this call planned short of pixels their parent did not miss.
     shortfalls: u32,
+    /// Those of [`Spicomp::shortfalls`] short of a pixel some drone could have reached in time
+    /// flying straight: what no trial served, not what no drone could make.
+    reachable_shortfalls: u32,
     /// Unplanned frames whose trials have all failed once, in this call or an earlier one. In
     /// a live show (`short_when_unreachable`) such a frame's next attempt — once its parent
     /// is planned again, or in the next call — is planned short of what its trials cannot
@@ -379,6 +382,7 @@ impl Spicomp {
             demand: supply::DemandMap::default(),
             conveyor: supply::Conveyor::default(),
             shortfalls: 0,
+            reachable_shortfalls: 0,
             failed_before: FxHashSet::default(),
             opening_sweep: Default::default(),
             params,

@@ -22,6 +22,7 @@ impl Spicomp {
         self.replans_left = MAX_REPLANS_PER_CALL;
         self.queries.set(0);
         self.shortfalls = 0;
+        self.reachable_shortfalls = 0;
         let mut planned_here: FxHashSet<FrameId> = FxHashSet::default();
         let mut backtracked: FxHashMap<FrameId, u32> = FxHashMap::default();
         // Frames given up on in this call: their subtrees wait for the next call, while the rest
@@ -128,6 +129,13 @@ impl Spicomp {
     /// their parent already missed are not counted again.
     pub fn shortfalls(&self) -> u32 {
         self.shortfalls
+    }
+
+    /// Of [`Spicomp::shortfalls`], the frames short of some pixel a drone could have reached
+    /// in time flying straight at full speed (the rest were short only of pixels no drone
+    /// could reach: a matter of where the hidden drones were, not of the search).
+    pub fn reachable_shortfalls(&self) -> u32 {
+        self.reachable_shortfalls
     }
 
     /// Frames of `tree` without a plan.
@@ -249,12 +257,19 @@ impl Spicomp {
             );
             match self.try_frame(tree, frame, &path, report, accept_short, &trial_setup) {
                 Ok(draft) => {
-                    if draft
+                    let short: Vec<usize> = draft
                         .plan
                         .unassigned_pixels()
-                        .any(|p| !trial_setup.excused[p])
-                    {
+                        .filter(|&p| !trial_setup.excused[p])
+                        .collect();
+                    if !short.is_empty() {
                         self.shortfalls += 1;
+                        if short
+                            .iter()
+                            .any(|&p| !self.is_hopeless(tree, frame, &trial_setup, p))
+                        {
+                            self.reachable_shortfalls += 1;
+                        }
                     }
                     let unserved: Vec<Vec3> = draft
                         .plan
