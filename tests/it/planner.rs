@@ -352,10 +352,10 @@ fn a_pixel_let_go_short_stays_short_only_until_a_drone_can_reach_it() {
 
 /// A live show lets a frame go short at once of a pixel no drone could reach by its time even
 /// flying straight (`short_when_unreachable`): the call succeeds, counts the frame short (of no
-/// pixel a drone could have reached), and
-/// the frames after it are planned, the dot shown as soon as a drone can be there and for good
-/// after; the flight's only breaches are the dot's frames unshown. Without it the same tree is
-/// an error naming the frame, and nothing below it is planned.
+/// pixel a drone could have reached), and the frames after it are planned, the dot shown as
+/// soon as a drone can be there and for good after; the flight's only breaches are the dot's
+/// frames unshown. Without it the same tree is an error naming the frame, and nothing below it
+/// is planned.
 #[test]
 fn a_frame_no_drone_can_make_whole_goes_short_at_once_in_a_live_show() {
     let mut tree = FrameTree::new(frame((0.0, 0.0), 2, 1, &[]), 0, 0.1);
