@@ -2,6 +2,8 @@
 //! branch, the choice of the drone that serves an unassigned pixel, and idle drones sent
 //! back to parking when they stand in a relocation's way.
 
+use super::forward::{free_parking_spots, parking_taken};
+use super::motion::cut_at;
 use super::pathfind::Leg;
 use super::*;
 use crate::model::Frame;
@@ -141,7 +143,7 @@ impl Spicomp {
                     && pushes_left > 0
                     && let Some((u, at)) = blocker
                     && u != i
-                    && self.push_back(tree, frame, path, &times, draft, &earliest, u, at)
+                    && self.push_back(tree, frame, path, &times, draft, &earliest, u, at, 0)
                 {
                     pushes_left -= 1;
                     relocation = attempt(self, draft, &mut blocker);
@@ -319,12 +321,23 @@ impl Spicomp {
             &earliest,
             drone,
             path.len(),
+            1,
         )
     }
 
     /// Sends idle drone `u`, standing in the way of a relocation in the step into path frame
-    /// `at` (or the frame being planned), straight back to the parking plane from its earliest
-    /// free state, if that is safe. Returns whether it went.
+    /// `at` (or the frame being planned), back to the parking plane, if that is safe: from
+    /// its earliest free state, else from its state a step before `at` (keeping the moves it
+    /// made on its way so far); straight back, or where that place is taken to the nearest
+    /// free places beside it. A drone that was lit there may cut its hold short, as a dodge
+    /// may (see [`Spicomp::dodge_with_pushes`]). A place too far to reach by the frame is
+    /// flown towards, and the frames after go on from where it got. Where another free drone
+    /// stands in the way and `pushes` are left, that one is sent back first. Returns whether
+    /// it went.
+    ///
+    /// Straight back from the earliest free state alone, the slot test's drones were boxed
+    /// in: each cell going out there has the next cell of its sprite coming on behind it and
+    /// the drone of the cell before still on its way to parking behind it.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn push_back(
         &mut self,
@@ -336,49 +349,168 @@ impl Spicomp {
         earliest: &[u16],
         u: u32,
         at: usize,
+        pushes: u32,
     ) -> bool {
-        let Some(transit) = self.params.transit else {
-            return false;
-        };
         let parent = *path.last().expect("path ends at the parent");
         let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
         let e = earliest[u as usize] as usize;
-        if e >= at || !draft.is_free(u as usize, parent_positions) {
+        if self.params.transit.is_none() || e >= at || !draft.is_free(u as usize, parent_positions)
+        {
             return false;
         }
-        let plan_e = self.plan.get(path[e]).expect("path planned");
-        let start = plan_e.positions[u as usize];
+        let mut blocker = None;
+        for from_index in [e, at - 1] {
+            match self.try_push_back(tree, frame, path, times, draft, u, from_index) {
+                Ok(()) => return true,
+                Err(b) => blocker = blocker.or(b),
+            }
+            if at - 1 == e {
+                break;
+            }
+        }
+        // Something free stands in the way (most often the drone that went out there before,
+        // still on its way to parking): it goes first, then this one tries again.
+        if pushes > 0
+            && let Some((b, j)) = blocker
+            && b != u
+            && self.push_back(tree, frame, path, times, draft, earliest, b, j, pushes - 1)
+        {
+            return self.push_back(tree, frame, path, times, draft, earliest, u, at, 0);
+        }
+        false
+    }
+
+    /// One try of [`Spicomp::push_back`], from path frame `from_index`: the free drone first
+    /// in the way of the first path tried, if any, when none is safe.
+    #[allow(clippy::too_many_arguments)]
+    fn try_push_back(
+        &mut self,
+        tree: &FrameTree,
+        frame: FrameId,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &mut Draft,
+        u: u32,
+        from_index: usize,
+    ) -> Result<(), Option<(u32, usize)>> {
+        let transit = self.params.transit.expect("checked by push_back");
+        let plan_from = self.plan.get(path[from_index]).expect("path planned");
+        let start = plan_from.positions[u as usize];
         let normal = transit.normal.normalize_or_zero();
         let depth = start.dot(normal);
         if depth < -0.01 || depth >= transit.parking - 0.01 {
-            return false; // not between the display and the parking plane
+            return Err(None); // not between the display and the parking plane
         }
-        let target = start + normal * (transit.parking - depth);
-        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
-        let ready = times[e] + self.hold_after(plan_e, u as usize);
-        let ticks = (start.distance(target) as f64 / (vmax * self.step) - 1e-9).ceil();
-        let arrive = self.next_tick(times[e], ready) + ticks * self.step;
-        let t_frame = tree.time(frame);
-        if arrive > t_frame + 1e-9 {
-            return false;
+        let clearance = self.clearance();
+        let behind = start + normal * (transit.parking - depth);
+        let mut targets = vec![behind];
+        if parking_taken(draft, u, behind, clearance) {
+            let sides = normal.any_orthonormal_pair();
+            targets.extend(free_parking_spots(draft, u, behind, sides, clearance));
         }
-        let mut r = Relocation {
-            drone: u,
-            start,
-            points: waypoints(&[(ready, start), (arrive, target), (t_frame, target)]),
-            off_path: Vec::new(),
-            cut: false,
+        let hold = self.hold_after(plan_from, u as usize);
+        let holds = if hold > 0.0 {
+            vec![hold, hold / 4.0, hold / 16.0]
+        } else {
+            vec![0.0]
         };
-        let mut ignored = None;
-        match self.relocation_is_safe(tree, frame, path, times, draft, e, &r, &mut ignored) {
-            Some(modes) => {
-                r.off_path = modes;
-                self.apply_relocation(tree, path, times, draft, e, &r, None);
-                true
+        let t_frame = tree.time(frame);
+        let t_from = times[from_index];
+        let vmax = self.limits.max_speed as f64 * self.params.reach_margin as f64;
+        let street = self.street_depth();
+        let mut blocker = None;
+        for held in holds {
+            for &target in &targets {
+                let ready = t_from + held;
+                let route = parking_route(start, target, normal, street);
+                let mut points = timed_at_full_speed(ready, &route, vmax);
+                let arrive = self.next_tick(t_from, points.last().expect("a route").0);
+                let cut = arrive > t_frame + 1e-9;
+                if cut {
+                    cut_at(&mut points, t_frame);
+                } else {
+                    points.push((t_frame, target));
+                }
+                let mut r = Relocation {
+                    drone: u,
+                    start,
+                    points: waypoints(&points),
+                    off_path: Vec::new(),
+                    cut,
+                };
+                let mut idle_blocker = None;
+                let safe = self.relocation_is_safe(
+                    tree,
+                    frame,
+                    path,
+                    times,
+                    draft,
+                    from_index,
+                    &r,
+                    &mut idle_blocker,
+                );
+                if let Some(modes) = safe {
+                    r.off_path = modes;
+                    self.apply_relocation(tree, path, times, draft, from_index, &r, None);
+                    return Ok(());
+                }
+                if blocker.is_none() {
+                    blocker = self.first_blocker(path, times, draft, from_index, &r);
+                }
             }
-            None => false,
         }
+        Err(blocker)
     }
+}
+
+impl Spicomp {
+    /// The first free drone (with the path index of the step) whose motion on the branch
+    /// comes within the clearance of relocation `r`, flown from path frame `from_index` on.
+    fn first_blocker(
+        &self,
+        path: &[FrameId],
+        times: &[f64],
+        draft: &Draft,
+        from_index: usize,
+        r: &Relocation,
+    ) -> Option<(u32, usize)> {
+        let parent = *path.last().expect("path ends at the parent");
+        let parent_positions = &self.plan.get(parent).expect("parent planned").positions;
+        (from_index + 1..=path.len())
+            .find_map(|j| {
+                let mv = r.step_move(times[j - 1], self.step);
+                let (b, _) = self.branch_step_conflict(path, draft, j, r.drone, &mv)?;
+                Some((b, j))
+            })
+            .filter(|&(b, _)| draft.is_free(b as usize, parent_positions))
+    }
+}
+
+/// The corners of a way back from `start` (between the display and the parking plane) to
+/// `spot` in the parking: straight back where the spot is straight behind; else back to the
+/// street (see [`Spicomp::street_depth`]), along it until in front of the spot, and back into
+/// it, so the drone passes neither the display's drones nor the parked ones close by.
+fn parking_route(start: Vec3, spot: Vec3, normal: Vec3, street: Option<f32>) -> Vec<Vec3> {
+    let depth = start.dot(normal);
+    let to = spot - start;
+    let lateral = to - normal * to.dot(normal);
+    if lateral.length() < 0.05 {
+        return vec![start, spot];
+    }
+    let street = street.map_or(depth, |s| s.max(depth));
+    let on_street = start + normal * (street - depth);
+    vec![start, on_street, on_street + lateral, spot]
+}
+
+/// Times `route`'s corners for a flight at `speed` from `ready` on.
+fn timed_at_full_speed(ready: f64, route: &[Vec3], speed: f64) -> Vec<(f64, Vec3)> {
+    let mut t = ready;
+    let mut points = vec![(ready, route[0])];
+    for pair in route.windows(2) {
+        t += pair[0].distance(pair[1]) as f64 / speed;
+        points.push((t, pair[1]));
+    }
+    waypoints(&points)
 }
 
 /// Pixels to serve from which the free drones are first put in a broad phase; for fewer, a

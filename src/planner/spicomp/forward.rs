@@ -159,10 +159,11 @@ impl Spicomp {
             let behind = from + normal * (parking - depth);
             if let Some(street) = self.street_depth()
                 && parking_taken(draft, i as u32, behind, clearance)
-                && let Some(spot) =
-                    free_parking_spot(draft, i as u32, behind, (side_a, side_b), clearance)
             {
-                targets.extend(street_steps(from, spot, normal, reach, street));
+                for spot in free_parking_spots(draft, i as u32, behind, (side_a, side_b), clearance)
+                {
+                    targets.extend(street_steps(from, spot, normal, reach, street));
+                }
             }
             let chosen = self.first_clear_move(
                 &parent_plan.positions,
@@ -185,7 +186,7 @@ impl Spicomp {
     /// The depth half way between the display and the parking plane, where idle drones on
     /// their way back move sideways clear of both (each is at least the clearance away);
     /// `None` where the two are too close for that.
-    fn street_depth(&self) -> Option<f32> {
+    pub(super) fn street_depth(&self) -> Option<f32> {
         let parking = self.params.transit?.parking;
         (parking >= 2.0 * self.clearance()).then_some(parking / 2.0)
     }
@@ -400,34 +401,44 @@ impl NearTracked<'_> {
 /// Rings of places around a spot in the parking plane searched for a free one.
 const PARKING_RINGS: u32 = 3;
 
+/// Free places in the parking, nearest first, that a drone whose place straight behind is
+/// taken tries in turn. The nearest alone may lie across the way of the drone backing out
+/// after it: in the slot test a drone waiting in the street for the way there boxed the next
+/// one in.
+const FREE_SPOTS: usize = 4;
+
 /// Whether a drone of `draft` other than `mover` ends this step within `clearance` of `at`.
-fn parking_taken(draft: &Draft, mover: u32, at: Vec3, clearance: f32) -> bool {
+pub(super) fn parking_taken(draft: &Draft, mover: u32, at: Vec3, clearance: f32) -> bool {
     draft.grid.any_near(at, clearance, |u| {
         u != mover && draft.plan.positions[u as usize].distance(at) < clearance
     })
 }
 
-/// The nearest place to `behind` (a spot in the parking plane, spanned by `sides`) that no
+/// The places nearest to `behind` (a spot in the parking plane, spanned by `sides`) that no
 /// drone of `draft` but `mover` takes (see [`parking_taken`]), ring by ring out to
-/// [`PARKING_RINGS`] rings a little over the clearance apart; `None` where all are taken.
-fn free_parking_spot(
+/// [`PARKING_RINGS`] rings a little over the clearance apart: at most [`FREE_SPOTS`] of
+/// them, nearest first; none where all are taken.
+pub(super) fn free_parking_spots(
     draft: &Draft,
     mover: u32,
     behind: Vec3,
     (side_a, side_b): (Vec3, Vec3),
     clearance: f32,
-) -> Option<Vec3> {
+) -> Vec<Vec3> {
     let spacing = clearance * 1.1;
-    (1..=PARKING_RINGS).find_map(|ring| {
-        let radius = ring as f32 * spacing;
-        // Six places a ring at the first, twelve at the second, ...
-        let places = 6 * ring;
-        (0..places).find_map(|k| {
-            let angle = std::f32::consts::TAU * k as f32 / places as f32;
-            let at = behind + (side_a * angle.cos() + side_b * angle.sin()) * radius;
-            (at.z >= 1.0 && !parking_taken(draft, mover, at, clearance)).then_some(at)
+    (1..=PARKING_RINGS)
+        .flat_map(|ring| {
+            let radius = ring as f32 * spacing;
+            // Six places a ring at the first, twelve at the second, ...
+            let places = 6 * ring;
+            (0..places).map(move |k| {
+                let angle = std::f32::consts::TAU * k as f32 / places as f32;
+                behind + (side_a * angle.cos() + side_b * angle.sin()) * radius
+            })
         })
-    })
+        .filter(|at| at.z >= 1.0 && !parking_taken(draft, mover, *at, clearance))
+        .take(FREE_SPOTS)
+        .collect()
 }
 
 /// Steps of `reach` from `from` to a free place `spot` in the parking by the street at depth

@@ -425,7 +425,7 @@ impl Spicomp {
 }
 
 /// Cuts timed waypoints at `t`: the points before it, then where the path is at `t`.
-fn cut_at(points: &mut Vec<(f64, Vec3)>, t: f64) {
+pub(super) fn cut_at(points: &mut Vec<(f64, Vec3)>, t: f64) {
     let Some(&(t0, p0)) = points.first() else {
         return;
     };
