@@ -29,8 +29,11 @@ enum Near {
     Anywhere,
     /// Near a pixel of the opening frame (while there is room there): a sprite's next look.
     Opening,
-    /// Near a point of the rehearsed demand: where pixels will appear that no drone carries in.
-    Demand,
+    /// Near a point of the rehearsed demand (where pixels will appear that no drone carries
+    /// in) where it is barest of hidden drones: of [`COVER_CANDIDATES`] points drawn, the one
+    /// farthest from every hidden drone placed so far. Once every point drawn has one within
+    /// [`COVER_RADIUS`], near a point drawn at random instead, so busier places get more.
+    Cover,
 }
 
 /// The shares of the hidden drones, in turn. Thirds each until the twenty-seventh session,
@@ -40,22 +43,46 @@ enum Near {
 /// leaves whose pixel no drone could reach in time, the nearest 8–12 m away. With these shares
 /// failed ticks went 11.8 % → 8.2 % (seeds 0–9) and 8.3 % → 3.5 % (seeds 100–109);
 /// docs/experiments.md §6 has the games' sweep.
+///
+/// The demand's drones were drawn near demand points at random until the thirty-fifth
+/// session: the shapes' bullets (a ring of spawn points around each shape's orbit) then had
+/// gaps, and a bullet whose branch entered the tree a second ahead found its nearest hidden
+/// drone 7–10 m away from the very first ticks (`experiment drones`, 2,000 drones, seed 401).
+/// Covering the demand first took failed ticks from 5.0 / 13.7 / 14.1 % to 0.9 / 3.8 / 4.7 %
+/// at 1,000 / 2,000 / 4,000 drones (seeds 400–407).
 const HIDDEN_SHARES: [Near; 6] = [
     Near::Anywhere,
     Near::Opening,
-    Near::Demand,
-    Near::Demand,
-    Near::Demand,
-    Near::Demand,
+    Near::Cover,
+    Near::Cover,
+    Near::Cover,
+    Near::Cover,
 ];
+
+/// Demand points a covering drone compares, drawn at random (best-candidate sampling): the
+/// one farthest from every hidden drone placed wins.
+const COVER_CANDIDATES: usize = 32;
+/// Once every demand point drawn has a hidden drone within this many metres (lateral), the
+/// demand is covered and its drones go near demand points at random, by how busy each place
+/// is: covered to 6 m the shapes' bullets found no drone more often, and covered through
+/// (no radius) an invaders game's waves had too few (seeds 200–379: 523 frames short against
+/// 445 with no covering, 506 covered to 4 m; 380–559: 580 with none, 500 covered to 4 m).
+const COVER_RADIUS: f32 = 4.0;
+/// How far, metres, a covering drone's gap is measured: a point with no hidden drone that
+/// near is as bare as any.
+const COVER_REACH: f32 = 12.0;
+/// Side of a [`PlacedDrones`] cell, metres.
+const PLACED_CELL: f32 = 4.0;
 
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
 /// placed at random in `parking`, at least `spacing` (itself at least the safe distance) from
 /// every other drone: one in six anywhere, one in six near a pixel of the root, four in six
 /// near a point of `demand` (the shares are `HIDDEN_SHARES`) — where pixels will appear that
-/// no drone carries in (a game's bullets, sparks, new sprites), one point per appearance, so
-/// busier places get more drones (see [`ParkingVolume::cluster`]; with no demand, near the
-/// root instead). Errors if there are fewer drones than pixels or the volume is too full.
+/// no drone carries in (a game's bullets, sparks, new sprites), one point per appearance. The
+/// demand's drones first cover it, each near the barest point, until every place has one
+/// within [`COVER_RADIUS`]; the rest go near points drawn at random, so busier places get
+/// more drones (see [`ParkingVolume::cluster`]; with no demand, near the root instead).
+/// Errors if there are fewer drones than pixels or the volume is too full.
 pub fn initial_formation(
     root: &Frame,
     demand: &[Vec3],
@@ -82,13 +109,26 @@ pub fn initial_formation(
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_1a17);
     let wanted = drones - root.len();
     let root_pixels: Vec<Vec3> = root.pixels().iter().map(|p| p.position).collect();
-    let demand = if demand.is_empty() {
-        &root_pixels[..]
-    } else {
-        demand
-    };
+    // With no demand rehearsed, the root's pixels stand in for it, by how many there are
+    // where: there is no place of demand to cover.
+    let rehearsed = !demand.is_empty();
+    let demand = if rehearsed { demand } else { &root_pixels[..] };
     let attempts_per_drone = 200;
+    let mut placed_hidden = PlacedDrones::default();
     while positions.len() < drones {
+        let barest;
+        let centres = match HIDDEN_SHARES[positions.len() % HIDDEN_SHARES.len()] {
+            Near::Anywhere => &[][..],
+            Near::Opening => &root_pixels[..],
+            Near::Cover if !rehearsed => demand,
+            Near::Cover => match placed_hidden.barest(demand, &mut rng) {
+                Some(point) => {
+                    barest = [point];
+                    &barest[..]
+                }
+                None => demand,
+            },
+        };
         let mut placed = false;
         for attempt in 0..attempts_per_drone {
             let mut candidate = Vec3::new(
@@ -96,11 +136,6 @@ pub fn initial_formation(
                 rng.random_range(parking.min.y..=parking.max.y),
                 rng.random_range(parking.min.z..=parking.max.z),
             );
-            let centres = match HIDDEN_SHARES[positions.len() % HIDDEN_SHARES.len()] {
-                Near::Anywhere => &[][..],
-                Near::Opening => &root_pixels[..],
-                Near::Demand => demand,
-            };
             if parking.cluster > 0.0 && !centres.is_empty() && attempt < attempts_per_drone / 2 {
                 let near = centres[rng.random_range(0..centres.len())];
                 let (r, a) = (
@@ -116,6 +151,7 @@ pub fn initial_formation(
             });
             if free {
                 grid.insert(candidate, positions.len() as u32);
+                placed_hidden.insert(candidate);
                 positions.push(candidate);
                 placed = true;
                 break;
@@ -135,4 +171,56 @@ pub fn initial_formation(
         plan.assign(i, i);
     }
     Ok(plan)
+}
+
+/// The hidden drones placed so far, by lateral cell (x, z), for how bare of them a place is.
+#[derive(Default)]
+struct PlacedDrones {
+    cells: rustc_hash::FxHashMap<(i32, i32), Vec<(f32, f32)>>,
+}
+
+impl PlacedDrones {
+    fn cell_of(x: f32, z: f32) -> (i32, i32) {
+        (
+            (x / PLACED_CELL).floor() as i32,
+            (z / PLACED_CELL).floor() as i32,
+        )
+    }
+
+    fn insert(&mut self, p: Vec3) {
+        self.cells
+            .entry(Self::cell_of(p.x, p.z))
+            .or_default()
+            .push((p.x, p.z));
+    }
+
+    /// Lateral distance from `p` to the nearest drone placed, at most [`COVER_REACH`].
+    fn gap(&self, p: Vec3) -> f32 {
+        let (cx, cz) = Self::cell_of(p.x, p.z);
+        let r = (COVER_REACH / PLACED_CELL).ceil() as i32;
+        let mut nearest = COVER_REACH;
+        for dx in -r..=r {
+            for dz in -r..=r {
+                for &(x, z) in self.cells.get(&(cx + dx, cz + dz)).into_iter().flatten() {
+                    nearest = nearest.min((x - p.x).hypot(z - p.z));
+                }
+            }
+        }
+        nearest
+    }
+
+    /// Of [`COVER_CANDIDATES`] points of `demand` drawn at random, the one farthest from every
+    /// drone placed (the first drawn on a tie); `None` once that one has a drone within
+    /// [`COVER_RADIUS`] (the demand is covered). `demand` is not empty.
+    fn barest(&self, demand: &[Vec3], rng: &mut ChaCha8Rng) -> Option<Vec3> {
+        let mut barest = (f32::NEG_INFINITY, demand[0]);
+        for _ in 0..COVER_CANDIDATES {
+            let p = demand[rng.random_range(0..demand.len())];
+            let gap = self.gap(p);
+            if gap > barest.0 {
+                barest = (gap, p);
+            }
+        }
+        (barest.0 >= COVER_RADIUS).then_some(barest.1)
+    }
 }
