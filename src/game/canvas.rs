@@ -227,9 +227,7 @@ impl SkyCanvas {
             (-e.layer, e.id)
         });
         let hide_within = self.hide_within();
-        // Cells twice the query radius (8 cells a query, not 27; whether a pixel is hidden does
-        // not depend on the order the query meets its neighbours).
-        let mut grid = SpatialHash::new(2.0 * hide_within);
+        let mut drawn = DrawnCells::new(self.columns, self.rows, hide_within / self.config.spacing);
         let mut pixels: Vec<Pixel> = Vec::new();
         let mut keys = Vec::new();
         for i in order {
@@ -241,13 +239,13 @@ impl SkyCanvas {
                 }
                 let at = self.to_sky(cell);
                 let mut hidden = false;
-                grid.for_each_near(at, hide_within, |j| {
+                drawn.for_each_near(cell, |j| {
                     hidden |= pixels[j as usize].position.distance(at) < hide_within;
                 });
                 if hidden {
                     continue;
                 }
-                grid.insert(at, pixels.len() as u32);
+                drawn.insert(cell, pixels.len() as u32);
                 pixels.push(Pixel::new(at, p.color));
                 keys.push((e.id.0, k as u32, e.motion == Motion::Tracked));
             }
@@ -452,12 +450,121 @@ impl SkyCanvas {
     }
 }
 
+/// The pixels drawn so far in a rasterisation, binned over the canvas (in cell units) for the
+/// query whether a new one is hidden: bins twice the query radius wide, so a query visits at
+/// most four, each a linked list through the pixels. A hash grid of the sky did the same at
+/// a hash insert per pixel: with every pixel of every frame the rehearsals, the forecast and
+/// the tree's growth draw, that was a sixth of `run shapes --drones 16000`'s time.
+struct DrawnCells {
+    /// Bin side, cells.
+    bin: f32,
+    /// The query radius, cells (a little over the hiding distance, so rounding cannot leave a
+    /// pixel out; the exact test is the caller's).
+    radius: f32,
+    columns: usize,
+    rows: usize,
+    /// Per bin, the last pixel put in it (`NONE`: empty).
+    head: Vec<u32>,
+    /// Per pixel, the one put in its bin before it.
+    next: Vec<u32>,
+}
+
+impl DrawnCells {
+    const NONE: u32 = u32::MAX;
+
+    fn new(columns: u32, rows: u32, radius: f32) -> DrawnCells {
+        let radius = radius * 1.001 + 1e-4;
+        let bin = 2.0 * radius;
+        // One bin of margin each side: pixels lie from -0.01 to the last cell + 0.01.
+        let columns = (columns as f32 / bin).ceil() as usize + 3;
+        let rows = (rows as f32 / bin).ceil() as usize + 3;
+        DrawnCells {
+            bin,
+            radius,
+            columns,
+            rows,
+            head: vec![Self::NONE; columns * rows],
+            next: Vec::new(),
+        }
+    }
+
+    /// The bin coordinate of canvas coordinate `x` along an axis of `bins` bins, clamped.
+    fn bin_of(&self, x: f32, bins: usize) -> usize {
+        ((x / self.bin).floor() + 1.0).clamp(0.0, (bins - 1) as f32) as usize
+    }
+
+    /// Adds pixel `id`, drawn at `cell`. A cell that is not finite is not binned: no distance
+    /// to it is below the hiding distance anyway.
+    fn insert(&mut self, cell: Vec2, id: u32) {
+        if self.next.len() <= id as usize {
+            self.next.resize(id as usize + 1, Self::NONE);
+        }
+        if !cell.is_finite() {
+            return;
+        }
+        let b = self.bin_of(cell.y, self.rows) * self.columns + self.bin_of(cell.x, self.columns);
+        self.next[id as usize] = self.head[b];
+        self.head[b] = id;
+    }
+
+    /// Calls `f` with every pixel drawn within the query radius of `cell` (and maybe a few
+    /// farther).
+    fn for_each_near(&self, cell: Vec2, mut f: impl FnMut(u32)) {
+        if !cell.is_finite() {
+            return;
+        }
+        let (x0, x1) = (
+            self.bin_of(cell.x - self.radius, self.columns),
+            self.bin_of(cell.x + self.radius, self.columns),
+        );
+        let (y0, y1) = (
+            self.bin_of(cell.y - self.radius, self.rows),
+            self.bin_of(cell.y + self.radius, self.rows),
+        );
+        for by in y0..=y1 {
+            for bx in x0..=x1 {
+                let mut id = self.head[by * self.columns + bx];
+                while id != Self::NONE {
+                    f(id);
+                    id = self.next[id as usize];
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::game::{Entity, Sprite, Tag};
     use crate::model::Rgb;
     use std::sync::Arc;
+
+    /// The binned pixels answer a query with every pixel within its radius, at the canvas's
+    /// edges and past them too, as a scan of all of them does.
+    #[test]
+    fn drawn_cells_find_every_pixel_within_the_radius() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let radius = 0.73;
+        let mut drawn = DrawnCells::new(20, 12, radius);
+        let mut cells = Vec::new();
+        for id in 0..400 {
+            let cell = Vec2::new(rng.random_range(-1.0..21.0), rng.random_range(-1.0..13.0));
+            drawn.insert(cell, id);
+            cells.push(cell);
+        }
+        for _ in 0..400 {
+            let q = Vec2::new(rng.random_range(-1.0..21.0), rng.random_range(-1.0..13.0));
+            let mut found = Vec::new();
+            drawn.for_each_near(q, |id| found.push(id));
+            for (id, cell) in cells.iter().enumerate() {
+                if cell.distance(q) < radius {
+                    assert!(found.contains(&(id as u32)), "{cell} near {q} not found");
+                }
+            }
+        }
+    }
 
     fn canvas() -> SkyCanvas {
         let limits = Limits::default();
