@@ -321,7 +321,7 @@ impl Spicomp {
             &earliest,
             drone,
             path.len(),
-            1,
+            BOXED_PUSHES,
         )
     }
 
@@ -516,6 +516,10 @@ fn timed_at_full_speed(ready: f64, route: &[Vec3], speed: f64) -> Vec<(f64, Vec3
 /// Pixels to serve from which the free drones are first put in a broad phase; for fewer, a
 /// scan of every free drone per pixel is cheaper.
 const INDEXED_FROM_PIXELS: usize = 16;
+
+/// How many free drones in a row a boxed-in drone's way back may send back first (see
+/// [`Spicomp::push_back`]). Two changed nothing in the slot test.
+const BOXED_PUSHES: u32 = 1;
 
 /// For each target, the free drones (drone, where it is, from when it may move) that can get
 /// there by `t_frame` at `vmax`, with their distances, in drone order.
