@@ -71,8 +71,6 @@ const COVER_RADIUS: f32 = 4.0;
 /// How far, metres, a covering drone's gap is measured: a point with no hidden drone that
 /// near is as bare as any.
 const COVER_REACH: f32 = 12.0;
-/// Side of a [`PlacedDrones`] cell, metres.
-const PLACED_CELL: f32 = 4.0;
 
 /// Builds `S_0`: drone `i` shows pixel `i` of `root` for `i < m`; the other `n - m` drones are
 /// placed at random in `parking`, at least `spacing` (itself at least the safe distance) from
@@ -114,7 +112,7 @@ pub fn initial_formation(
     let rehearsed = !demand.is_empty();
     let demand = if rehearsed { demand } else { &root_pixels[..] };
     let attempts_per_drone = 200;
-    let mut placed_hidden = PlacedDrones::default();
+    let mut placed_hidden = PlacedDrones::new();
     while positions.len() < drones {
         let barest;
         let centres = match HIDDEN_SHARES[positions.len() % HIDDEN_SHARES.len()] {
@@ -173,39 +171,35 @@ pub fn initial_formation(
     Ok(plan)
 }
 
-/// The hidden drones placed so far, by lateral cell (x, z), for how bare of them a place is.
-#[derive(Default)]
+/// The hidden drones placed so far, laterally (x, z), for how bare of them a place is: flat on
+/// y = 0 in a grid of [`COVER_REACH`] cells, so a gap query visits the few cells around it.
 struct PlacedDrones {
-    cells: rustc_hash::FxHashMap<(i32, i32), Vec<(f32, f32)>>,
+    grid: SpatialHash,
+    lateral: Vec<(f32, f32)>,
 }
 
 impl PlacedDrones {
-    fn cell_of(x: f32, z: f32) -> (i32, i32) {
-        (
-            (x / PLACED_CELL).floor() as i32,
-            (z / PLACED_CELL).floor() as i32,
-        )
+    fn new() -> PlacedDrones {
+        PlacedDrones {
+            grid: SpatialHash::new(COVER_REACH),
+            lateral: Vec::new(),
+        }
     }
 
     fn insert(&mut self, p: Vec3) {
-        self.cells
-            .entry(Self::cell_of(p.x, p.z))
-            .or_default()
-            .push((p.x, p.z));
+        let id = self.lateral.len() as u32;
+        self.grid.insert(Vec3::new(p.x, 0.0, p.z), id);
+        self.lateral.push((p.x, p.z));
     }
 
     /// Lateral distance from `p` to the nearest drone placed, at most [`COVER_REACH`].
     fn gap(&self, p: Vec3) -> f32 {
-        let (cx, cz) = Self::cell_of(p.x, p.z);
-        let r = (COVER_REACH / PLACED_CELL).ceil() as i32;
         let mut nearest = COVER_REACH;
-        for dx in -r..=r {
-            for dz in -r..=r {
-                for &(x, z) in self.cells.get(&(cx + dx, cz + dz)).into_iter().flatten() {
-                    nearest = nearest.min((x - p.x).hypot(z - p.z));
-                }
-            }
-        }
+        self.grid
+            .for_each_near(Vec3::new(p.x, 0.0, p.z), COVER_REACH, |i| {
+                let (x, z) = self.lateral[i as usize];
+                nearest = nearest.min((x - p.x).hypot(z - p.z));
+            });
         nearest
     }
 
