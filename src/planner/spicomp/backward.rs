@@ -461,9 +461,7 @@ impl Spicomp {
         }
         Err(blocker)
     }
-}
 
-impl Spicomp {
     /// The first free drone (with the path index of the step) whose motion on the branch
     /// comes within the clearance of relocation `r`, flown from path frame `from_index` on.
     fn first_blocker(
