@@ -94,6 +94,27 @@ impl SpatialHash {
         false
     }
 
+    /// Moves `id` inserted at `from` to `to`: the same as [`SpatialHash::remove`] then
+    /// [`SpatialHash::insert`], ids in a cell left in the same order, with one lookup where
+    /// both places share a cell (a tracked sprite's drones mostly stay in theirs).
+    pub fn relocate(&mut self, from: Vec3, to: Vec3, id: u32) {
+        let key = self.cell_of(from);
+        if key != self.cell_of(to) {
+            self.remove(from, id);
+            self.insert(to, id);
+            return;
+        }
+        let ids = self.cells.entry(key).or_default();
+        match ids.iter().position(|&x| x == id) {
+            // Swap-removing it and pushing it again leaves the last id in its place.
+            Some(i) => {
+                let last = ids.len() - 1;
+                ids.swap(i, last);
+            }
+            None => ids.push(id),
+        }
+    }
+
     /// Calls `f` for every id in a cell overlapping the box `[lo - r, hi + r]` (a superset of the
     /// ids within `r` of the box; callers check exact distances).
     pub fn for_each_in_box(&self, lo: Vec3, hi: Vec3, r: f32, mut f: impl FnMut(u32)) {
@@ -174,6 +195,47 @@ mod tests {
         for x in [-2.5f32, -1.0, -0.5, -1e-7, 0.0, 0.5, 1.0, 2.5, 1e9, -1e9] {
             assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");
         }
+    }
+
+    #[test]
+    fn relocating_leaves_every_cell_as_removing_and_inserting_would() {
+        let ids_near = |g: &SpatialHash, p: Vec3| {
+            let mut found = Vec::new();
+            g.for_each_near(p, 0.1, |id| found.push(id));
+            found
+        };
+        let start = [0.1, 0.2, 0.3, 0.4, 0.5, 2.5].map(|x| Vec3::new(x, 0.0, 0.0));
+        // Within one cell, from one cell to another, onto a place it was never inserted at.
+        let moves = [
+            (1, 0.2, 0.9),
+            (0, 0.1, 0.15),
+            (4, 0.5, 2.6),
+            (5, 2.5, 0.7),
+            (9, 3.0, 0.8),
+        ];
+        let (mut relocated, mut reinserted) = (SpatialHash::new(1.0), SpatialHash::new(1.0));
+        for (id, &p) in start.iter().enumerate() {
+            relocated.insert(p, id as u32);
+            reinserted.insert(p, id as u32);
+        }
+        for (id, from, to) in moves {
+            let (from, to) = (Vec3::new(from, 0.0, 0.0), Vec3::new(to, 0.0, 0.0));
+            relocated.relocate(from, to, id);
+            reinserted.remove(from, id);
+            reinserted.insert(to, id);
+        }
+        for x in [0.5, 2.5] {
+            let p = Vec3::new(x, 0.0, 0.0);
+            assert_eq!(
+                ids_near(&relocated, p),
+                ids_near(&reinserted, p),
+                "cell at x = {x}"
+            );
+        }
+        assert_eq!(
+            ids_near(&relocated, Vec3::new(0.5, 0.0, 0.0)),
+            [1, 0, 2, 3, 5, 9]
+        );
     }
 
     #[test]

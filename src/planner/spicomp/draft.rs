@@ -53,8 +53,7 @@ impl Draft {
     pub(super) fn move_to(&mut self, i: usize, to: Vec3, delay: f32, parent_positions: &[Vec3]) {
         let now = self.plan.positions[i];
         if now != to {
-            self.grid.remove(now, i as u32);
-            self.grid.insert(to, i as u32);
+            self.grid.relocate(now, to, i as u32);
         }
         self.plan.positions[i] = to;
         self.plan.depart[i] = if to == parent_positions[i] {

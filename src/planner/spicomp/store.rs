@@ -21,8 +21,7 @@ impl Spicomp {
         plan.positions[i] = position;
         plan.depart[i] = depart;
         let aux = self.aux.get_mut(&frame).expect("aux of planned frame");
-        aux.grid.remove(old_position, drone);
-        aux.grid.insert(position, drone);
+        aux.grid.relocate(old_position, position, drone);
         self.undo_log.push(Undo::Motion {
             frame,
             drone,
@@ -92,8 +91,7 @@ impl Spicomp {
                     plan.positions[i] = position;
                     plan.depart[i] = depart;
                     let aux = self.aux.get_mut(&frame).expect("aux");
-                    aux.grid.remove(now, drone);
-                    aux.grid.insert(position, drone);
+                    aux.grid.relocate(now, position, drone);
                 }
                 Undo::Own { frame, drone, was } => self
                     .aux
