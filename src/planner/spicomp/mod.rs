@@ -235,6 +235,9 @@ struct Upcoming {
 pub struct Spicomp {
     limits: Limits,
     params: PlannerParams,
+    /// The display's unit normal, from `params.transit` (zero without one): normalised once,
+    /// not in every per-drone test that asks for it.
+    normal: Vec3,
     step: f64,
     drones: usize,
     plan: ContingencyPlan,
@@ -385,6 +388,7 @@ impl Spicomp {
             reachable_shortfalls: 0,
             failed_before: FxHashSet::default(),
             opening_sweep: Default::default(),
+            normal: unit_normal(&params),
             params,
         };
         let root = tree.root();
@@ -406,6 +410,7 @@ impl Spicomp {
 
     /// Changes the parameters (e.g. the time budget) for later calls.
     pub fn set_params(&mut self, params: PlannerParams) {
+        self.normal = unit_normal(&params);
         self.params = params;
     }
 
@@ -498,9 +503,7 @@ impl Spicomp {
     /// The display's unit normal, pointing back towards the transit and parking planes (zero
     /// without a transit plane).
     fn display_normal(&self) -> Vec3 {
-        self.params
-            .transit
-            .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero())
+        self.normal
     }
 
     fn clearance(&self) -> f32 {
@@ -539,6 +542,13 @@ fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
 }
 
 /// Samples one candidate with probability proportional to `1 / (D + ε)`.
+/// The transit plane's normal made a unit vector (zero without a transit plane).
+fn unit_normal(params: &PlannerParams) -> Vec3 {
+    params
+        .transit
+        .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero())
+}
+
 fn sample_weighted(
     rng: &mut ChaCha8Rng,
     candidates: &[(u32, f32)],
