@@ -61,8 +61,15 @@ impl Game for Slider {
     }
 }
 
-/// The slider under a work budget (not the wall clock), so the same seed and presses give the
-/// same show however loaded the machine is.
+/// `game` on `config` under the tests' work budget of 60,000 conflict queries a tick (not the
+/// wall clock), so the same seed and presses give the same show however loaded the machine is.
+fn budgeted_engine<G: Game + 'static>(game: G, mut config: EngineConfig) -> Engine {
+    config.planner.work_budget = Some(60_000);
+    let name = std::any::type_name::<G>();
+    Engine::new(Arc::new(game), config).unwrap_or_else(|e| panic!("{name} does not plan: {e}"))
+}
+
+/// The slider under the tests' work budget.
 fn engine(seed: u64) -> Engine {
     engine_with(seed, |_| {})
 }
@@ -75,9 +82,8 @@ fn engine_with(seed: u64, tweak: impl FnOnce(&mut EngineConfig)) -> Engine {
         lead_in_ticks: 4,
         ..EngineConfig::default()
     };
-    config.planner.work_budget = Some(60_000);
     tweak(&mut config);
-    Engine::new(Arc::new(Slider), config).expect("the slider plans")
+    budgeted_engine(Slider, config)
 }
 
 fn leftmost_x(engine: &Engine, tick: u64) -> f32 {
@@ -460,13 +466,9 @@ fn dark_drones_behind_the_wall(herald: Herald) -> usize {
         seed: 5,
         buffer_depth: 8,
         lead_in_ticks: 4,
-        planner: swarmcade::planner::PlannerParams {
-            work_budget: Some(60_000),
-            ..Default::default()
-        },
         ..EngineConfig::default()
     };
-    let mut e = Engine::new(Arc::new(herald), config).expect("the herald plans");
+    let mut e = budgeted_engine(herald, config);
     for _ in 0..80 {
         e.tick();
     }
@@ -576,15 +578,14 @@ impl Game for Landing {
 /// is clean and the engine reports the one pixel left out.
 #[test]
 fn a_pixel_no_drone_can_show_after_the_frame_before_is_left_out_and_reported() {
-    let mut config = EngineConfig {
+    let config = EngineConfig {
         drones: 30,
         seed: 3,
         buffer_depth: 6,
         lead_in_ticks: 4,
         ..EngineConfig::default()
     };
-    config.planner.work_budget = Some(60_000);
-    let mut engine = Engine::new(Arc::new(Landing), config).expect("the landing plans");
+    let mut engine = budgeted_engine(Landing, config);
     run_headless(&mut engine, &mut Driver::Idle, 30, |_, _| {});
     let stats = engine.stats();
     assert_eq!(
@@ -647,13 +648,12 @@ impl Game for Slot {
 #[test]
 fn drones_going_out_one_after_another_in_a_slot_each_find_parking() {
     for seed in [1, 2, 3, 5] {
-        let mut config = EngineConfig {
+        let config = EngineConfig {
             drones: 60,
             seed,
             ..EngineConfig::default()
         };
-        config.planner.work_budget = Some(60_000);
-        let mut engine = Engine::new(Arc::new(Slot), config).expect("the slot plans");
+        let mut engine = budgeted_engine(Slot, config);
         run_headless(&mut engine, &mut Driver::Idle, 70, |_, _| {});
         let stats = engine.stats();
         assert!(
