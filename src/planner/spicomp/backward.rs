@@ -396,7 +396,7 @@ impl Spicomp {
         let transit = self.params.transit.expect("checked by push_back");
         let plan_from = self.plan.get(path[from_index]).expect("path planned");
         let start = plan_from.positions[u as usize];
-        let normal = transit.normal.normalize_or_zero();
+        let normal = self.display_normal();
         let depth = start.dot(normal);
         if depth < -0.01 || depth >= transit.parking - 0.01 {
             return Err(None); // not between the display and the parking plane

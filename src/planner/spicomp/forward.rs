@@ -92,7 +92,7 @@ impl Spicomp {
             return;
         };
         let parent_plan = self.plan.get(parent).expect("parent planned");
-        let normal = transit.normal.normalize_or_zero();
+        let normal = self.display_normal();
         let parking = transit.parking;
         let clearance = self.clearance();
         let watch = self.retreat_watch();

@@ -76,7 +76,7 @@ impl Spicomp {
     /// place in front is within the clearance of a lost drone already there.
     pub(super) fn lost_exit_step(&self, positions: &[Vec3], d: usize) -> Option<Vec3> {
         let transit = self.params.transit?;
-        let normal = transit.normal.normalize_or_zero();
+        let normal = self.display_normal();
         let front = transit.offset.max(self.clearance());
         let at = positions[d];
         let depth = at.dot(normal);

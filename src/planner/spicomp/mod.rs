@@ -541,7 +541,6 @@ fn same_motion(a: &DelayedMove, b: &DelayedMove) -> bool {
     a.delay == b.delay && ((a.to - a.from) - (b.to - b.from)).length_squared() < 1e-10
 }
 
-/// Samples one candidate with probability proportional to `1 / (D + ε)`.
 /// The transit plane's normal made a unit vector (zero without a transit plane).
 fn unit_normal(params: &PlannerParams) -> Vec3 {
     params
@@ -549,6 +548,7 @@ fn unit_normal(params: &PlannerParams) -> Vec3 {
         .map_or(Vec3::ZERO, |t| t.normal.normalize_or_zero())
 }
 
+/// Samples one candidate with probability proportional to `1 / (D + ε)`.
 fn sample_weighted(
     rng: &mut ChaCha8Rng,
     candidates: &[(u32, f32)],

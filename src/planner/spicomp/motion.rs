@@ -79,7 +79,7 @@ impl Spicomp {
         let lanes = self.params.transit.map_or(0, |t| t.lanes);
         for lane in 0..lanes {
             let transit = self.params.transit.expect("lanes imply a transit plane");
-            let n = transit.normal.normalize_or_zero();
+            let n = self.display_normal();
             let offset = transit.offset + lane as f32 * transit.lane_spacing;
             let onto = |p: Vec3| p + n * (offset - p.dot(n));
             let (a_foot, c_foot) = (onto(start), onto(target));
